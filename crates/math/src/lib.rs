@@ -1,0 +1,41 @@
+//! # keel-math
+//!
+//! The mathematical floor of Keel: rotation matrices and the 6-DOF kinematic
+//! transformation, skew-symmetric matrices, angle wrapping, fixed-step
+//! integrators, the discretization of continuous linear models, and the matrix
+//! checks (finite, symmetric, positive definite) every other crate validates its
+//! inputs with.
+//!
+//! Conventions used throughout Keel:
+//! - SI units: metres, seconds, radians, newtons, kilograms.
+//! - Frames: `n` is North-East-Down (NED), `b` is body-fixed (x forward,
+//!   y starboard, z down). `R` maps body to NED: `vⁿ = R vᵇ`.
+//! - Angles are wrapped with [`ssa`] to `[-π, π)` wherever a difference of
+//!   angles is formed.
+//!
+//! ```
+//! use keel_math::{rotation::yaw3, skew::skew, ssa};
+//! use nalgebra::Vector3;
+//!
+//! let r = yaw3(0.3);
+//! assert!((r * r.transpose() - nalgebra::Matrix3::identity()).norm() < 1e-12);
+//! let a = Vector3::new(1.0, 2.0, 3.0);
+//! let b = Vector3::new(-1.0, 0.5, 2.0);
+//! assert!((skew(&a) * b - a.cross(&b)).norm() < 1e-12);
+//! assert!((ssa(3.0 * std::f64::consts::PI) + std::f64::consts::PI).abs() < 1e-12);
+//! ```
+//!
+//! What it deliberately does not do: vessel models, estimation or control —
+//! those live in the crates above it. It depends on `nalgebra` only.
+#![deny(missing_docs)]
+
+pub mod angle;
+pub mod discretize;
+pub mod error;
+pub mod integrate;
+pub mod rotation;
+pub mod skew;
+pub mod validate;
+
+pub use angle::{sat, ssa};
+pub use error::MathError;
