@@ -24,6 +24,9 @@
 //! library crates — and it writes only to a writer it is handed.
 #![deny(missing_docs)]
 
+pub mod dp;
+pub mod ins;
+pub mod tracking;
 mod recorder;
 mod runner;
 

@@ -1,0 +1,1 @@
+//! A ship tracking an underwater vehicle by constant-bearing guidance (being built).
