@@ -1,10 +1,41 @@
 //! # keel-models
 //!
-//! Vessel models for Keel (being built): the 6-DOF semi-submersible drilling
-//! rig of eq. (33)–(34) with its datasets, its decoupled and coupled modes and
-//! its 3-DOF reduction (eq. (41)–(43)); the irrotational ocean current of
-//! eq. (38)–(40); Problem 3's Nomoto ship and surge model (eq. (59)–(61)); and
-//! thrusters with `F = K|n|n` and their forces and moments about CO (eq. (47)).
+//! Vessel models for Keel:
+//! - [`rig`]: the 6-DOF semi-submersible drilling rig of eq. (33)–(34), loaded
+//!   from TOML (two built-in datasets, `exam2018` as printed and `rig-full` at
+//!   full precision), validated, with an allocation-free state derivative that
+//!   includes an ocean current (eq. (38)–(40)) and the 3-DOF reduction of
+//!   eq. (41)–(43);
+//! - [`modes`]: decoupled (eq. (35)–(37)) and coupled (12-state eigenvalue)
+//!   mode analysis;
+//! - [`current`]: the irrotational ocean current, constant in NED;
+//! - [`ship`]: Problem 3's Nomoto steering and surge models (eq. (59)–(61)).
 //!
-//! It depends on keel-math only among Keel's crates.
+//! ```
+//! use keel_models::rig::Rig;
+//! use keel_models::modes::DecoupledMode;
+//!
+//! let rig = Rig::builtin("rig-full")?;
+//! // Surge: T = (M_RB + M_A)(1,1) / D(1,1) = 100 s.
+//! match rig.decoupled_modes()[0] {
+//!     DecoupledMode::FirstOrder { time_constant, .. } => assert!((time_constant - 100.0).abs() < 0.01),
+//!     other => unreachable!("{other:?}"),
+//! }
+//! let dof3 = rig.reduce_3dof();
+//! assert_eq!(dof3.m[(1, 2)], rig.mass_matrix()[(1, 5)]);
+//! # Ok::<(), keel_models::ModelError>(())
+//! ```
+//!
+//! What it deliberately does not do: no nonlinear Coriolis, wave or wind
+//! loads, no hydrodynamic coefficient estimation, no controllers; it reads
+//! vessel data only from strings it is handed (no file I/O). It depends on
+//! keel-math only among Keel's crates.
 #![deny(missing_docs)]
+
+pub mod current;
+pub mod error;
+pub mod modes;
+pub mod rig;
+pub mod ship;
+
+pub use error::ModelError;

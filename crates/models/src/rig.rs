@@ -1,0 +1,601 @@
+//! The 6-DOF linear rig model of eq. (33)–(34) with ocean current (eq. (38)–(40)):
+//!
+//! ```text
+//! η̇ = J(η) ν                                   (33)
+//! (M_RB + M_A) ν̇_r + D ν_r + G η = τ           (34), (39)
+//! ```
+//!
+//! with `η = [x, y, z, φ, θ, ψ]` (m, rad) in NED, `ν = [u, v, w, p, q, r]`
+//! (m/s, rad/s) in body axes about CO, `τ` (N, N·m) in body axes, and
+//! `ν_r = ν − [v_cᵇ; 0]` the velocity relative to an irrotational current that
+//! is constant in NED. DOF order everywhere: surge, sway, heave, roll, pitch, yaw.
+
+use crate::current::{body_current_rate, relative_velocity};
+use crate::error::{ModelError, ensure_finite_vector};
+use keel_math::rotation::{rzyx, tzyx};
+use keel_math::validate::{ensure_finite, ensure_positive_definite, ensure_positive_semidefinite, ensure_symmetric};
+use nalgebra::{Matrix3, Matrix6, SVector, Vector3, Vector6};
+use serde::Deserialize;
+
+/// The built-in datasets: `(name, TOML text)`.
+const BUILTIN: [(&str, &str); 2] =
+    [("exam2018", include_str!("../data/exam2018.toml")), ("rig-full", include_str!("../data/rig-full.toml"))];
+
+/// Relative tolerance within which `M_RB(1,1)`, `M_RB(2,2)` and `M_RB(3,3)`
+/// must equal the stated mass. Loose enough for the four-decimal rounding of a
+/// printed dataset (0.6 % for `exam2018`), tight enough to catch a unit slip
+/// such as tonnes for kilograms.
+pub const MASS_TOLERANCE: f64 = 0.01;
+
+/// The vessel-file schema (TOML). Unknown fields are rejected.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RigFile {
+    name: String,
+    #[serde(default)]
+    description: String,
+    mass: f64,
+    m_rb: Vec<Vec<f64>>,
+    m_a: Vec<Vec<f64>>,
+    d: Vec<Vec<f64>>,
+    g: Vec<Vec<f64>>,
+}
+
+fn to_matrix6(rows: &[Vec<f64>], what: &str) -> Result<Matrix6<f64>, ModelError> {
+    if rows.len() != 6 {
+        return Err(ModelError::Shape { what: what.into(), detail: format!("{} rows, expected 6", rows.len()) });
+    }
+    let mut m = Matrix6::zeros();
+    for (i, row) in rows.iter().enumerate() {
+        if row.len() != 6 {
+            return Err(ModelError::Shape {
+                what: what.into(),
+                detail: format!("row {} has {} entries, expected 6", i + 1, row.len()),
+            });
+        }
+        for (j, v) in row.iter().enumerate() {
+            m[(i, j)] = *v;
+        }
+    }
+    ensure_finite(&m, what)?;
+    Ok(m)
+}
+
+/// A validated 6-DOF rig: rigid-body and added mass, linear damping and
+/// restoring matrices about CO, with `(M_RB + M_A)⁻¹` precomputed so that
+/// [`Rig::derivative`] does no decomposition and no allocation.
+///
+/// ```
+/// use keel_models::rig::Rig;
+/// use nalgebra::{Vector3, Vector6};
+///
+/// let rig = Rig::builtin("rig-full")?;
+/// assert_eq!(rig.mass(), 27_162_500.0);
+/// // At rest with a pure surge force the rig accelerates forward (and pitches,
+/// // through the surge–pitch coupling in M).
+/// let tau = Vector6::new(1.0e6, 0.0, 0.0, 0.0, 0.0, 0.0);
+/// let (eta_dot, nu_dot) = rig.derivative(&Vector6::zeros(), &Vector6::zeros(), &tau, &Vector3::zeros())?;
+/// assert_eq!(eta_dot, Vector6::zeros());
+/// assert!(nu_dot[0] > 0.0);
+/// # Ok::<(), keel_models::ModelError>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rig {
+    name: String,
+    description: String,
+    mass: f64,
+    m_rb: Matrix6<f64>,
+    m_a: Matrix6<f64>,
+    d: Matrix6<f64>,
+    g: Matrix6<f64>,
+    m: Matrix6<f64>,
+    m_inv: Matrix6<f64>,
+}
+
+/// The 3-DOF horizontal-plane model of eq. (41)–(43): surge, sway and yaw
+/// (rows and columns 1, 2, 6 of the 6-DOF matrices), `M₃ ν̇₃ + D₃ ν₃ = τ₃`,
+/// `η̇₃ = R(ψ) ν₃`, with `η₃ = [x, y, ψ]` and `ν₃ = [u, v, r]`.
+///
+/// Assumptions of the reduction: heave, roll and pitch are neglected
+/// (`w = p = q = 0` and `z = φ = θ = 0`, so `J(η) = R(ψ)` and `Gη` has no
+/// horizontal part); every coupling from heave, roll and pitch into the
+/// horizontal plane — for the rig notably the sway–roll and surge–pitch
+/// entries of `M` and `D` — is dropped, not condensed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dof3 {
+    /// `M₃ = (M_RB + M_A)` at rows/columns surge, sway, yaw (kg, kg·m, kg·m²).
+    pub m: Matrix3<f64>,
+    /// `D₃ = D` at rows/columns surge, sway, yaw (N·s/m, N·s, N·m·s).
+    pub d: Matrix3<f64>,
+}
+
+impl Dof3 {
+    /// `[η̇₃; ν̇₃]` for the state `x = [x, y, ψ, u, v, r]` and body force
+    /// `τ₃ = [X, Y, N]`: `η̇₃ = R(ψ) ν₃`, `ν̇₃ = M₃⁻¹ (τ₃ − D₃ ν₃)`
+    /// (eq. (41)–(42)). Solves with a 3×3 Cholesky factor on the stack.
+    ///
+    /// # Errors
+    /// [`ModelError::NotPositiveDefinite`] if `M₃` has no Cholesky factor.
+    pub fn state_derivative(&self, x: &SVector<f64, 6>, tau3: &Vector3<f64>) -> Result<SVector<f64, 6>, ModelError> {
+        let nu = Vector3::new(x[3], x[4], x[5]);
+        let chol = self.m.cholesky().ok_or(ModelError::NotPositiveDefinite {
+            what: "M3".into(),
+            kind: "",
+            min_eig: f64::NAN,
+        })?;
+        let nu_dot = chol.solve(&(tau3 - self.d * nu));
+        let eta_dot = keel_math::rotation::yaw3(x[2]) * nu;
+        Ok(SVector::<f64, 6>::new(eta_dot[0], eta_dot[1], eta_dot[2], nu_dot[0], nu_dot[1], nu_dot[2]))
+    }
+}
+
+/// Indices of surge, sway and yaw in the 6-DOF order.
+const HORIZONTAL: [usize; 3] = [0, 1, 5];
+
+impl Rig {
+    /// A built-in dataset by name: `"exam2018"` (Appendix A as printed, four
+    /// decimals of 1e10/1e9) or `"rig-full"` (the same rig at full precision).
+    ///
+    /// # Errors
+    /// [`ModelError::UnknownDataset`] for any other name.
+    pub fn builtin(name: &str) -> Result<Rig, ModelError> {
+        match BUILTIN.iter().find(|(n, _)| *n == name) {
+            Some((_, text)) => Self::from_toml_str(text),
+            None => Err(ModelError::UnknownDataset {
+                name: name.into(),
+                known: BUILTIN.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "),
+            }),
+        }
+    }
+
+    /// The names of the built-in datasets.
+    pub fn builtin_names() -> [&'static str; 2] {
+        [BUILTIN[0].0, BUILTIN[1].0]
+    }
+
+    /// Parses and validates a vessel file. Schema (TOML, SI units): `name`
+    /// (string), optional `description`, `mass` (kg), and `m_rb`, `m_a`, `d`,
+    /// `g`, each a 6×6 array of rows in the order surge, sway, heave, roll,
+    /// pitch, yaw. Unknown fields are rejected.
+    ///
+    /// # Errors
+    /// [`ModelError::Parse`] for bad TOML, unknown or missing fields;
+    /// [`ModelError::Shape`] for a matrix that is not 6×6;
+    /// [`ModelError::NonFinite`] naming the entry; and the checks of
+    /// [`Rig::new`].
+    pub fn from_toml_str(text: &str) -> Result<Rig, ModelError> {
+        let file: RigFile = toml::from_str(text).map_err(|e| ModelError::Parse(e.message().to_string()))?;
+        let m_rb = to_matrix6(&file.m_rb, "M_RB")?;
+        let m_a = to_matrix6(&file.m_a, "M_A")?;
+        let d = to_matrix6(&file.d, "D")?;
+        let g = to_matrix6(&file.g, "G")?;
+        let mut rig = Self::new(file.mass, m_rb, m_a, d, g)?;
+        rig.name = file.name;
+        rig.description = file.description;
+        Ok(rig)
+    }
+
+    /// A rig from its matrices (SI units, about CO, DOF order surge … yaw).
+    ///
+    /// # Errors
+    /// - [`ModelError::NonFinite`] for a non-finite entry or mass;
+    /// - [`ModelError::Parameter`] for `mass ≤ 0`;
+    /// - [`ModelError::Inconsistent`] if `M_RB(k,k)`, k = 1..3, differs from
+    ///   `mass` by more than [`MASS_TOLERANCE`];
+    /// - [`ModelError::NotSymmetric`] for `M_RB` or `M_A`, and
+    ///   [`ModelError::NotPositiveDefinite`] for `M_RB` or `M = M_RB + M_A`
+    ///   (definite) or `D`, `G` (semidefinite; both also symmetric).
+    pub fn new(
+        mass: f64,
+        m_rb: Matrix6<f64>,
+        m_a: Matrix6<f64>,
+        d: Matrix6<f64>,
+        g: Matrix6<f64>,
+    ) -> Result<Rig, ModelError> {
+        ensure_finite_vector(&[mass], "mass")?;
+        if mass <= 0.0 {
+            return Err(ModelError::Parameter { what: "mass", value: mass, unit: "kg", requirement: "> 0" });
+        }
+        ensure_positive_definite(&m_rb, "M_RB")?;
+        for k in 0..3 {
+            if (m_rb[(k, k)] - mass).abs() > MASS_TOLERANCE * mass {
+                return Err(ModelError::Inconsistent(format!(
+                    "M_RB({0},{0}) = {1} kg differs from mass = {mass} kg by more than {2} %",
+                    k + 1,
+                    m_rb[(k, k)],
+                    100.0 * MASS_TOLERANCE
+                )));
+            }
+        }
+        ensure_symmetric(&m_a, "M_A", 1e-9)?;
+        let m = m_rb + m_a;
+        ensure_positive_definite(&m, "M")?;
+        ensure_positive_semidefinite(&d, "D")?;
+        ensure_positive_semidefinite(&g, "G")?;
+        let m_inv = m.cholesky().map(|c| c.inverse()).ok_or(ModelError::NotPositiveDefinite {
+            what: "M".into(),
+            kind: "",
+            min_eig: f64::NAN,
+        })?;
+        Ok(Rig { name: String::new(), description: String::new(), mass, m_rb, m_a, d, g, m, m_inv })
+    }
+
+    /// The dataset's name (empty for a rig built with [`Rig::new`]).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The dataset's one-line description.
+    pub fn description(&self) -> &str {
+        &self.description
+    }
+
+    /// Rigid-body mass (kg).
+    pub fn mass(&self) -> f64 {
+        self.mass
+    }
+
+    /// Rigid-body mass matrix `M_RB` about CO (eq. (34)).
+    pub fn m_rb(&self) -> &Matrix6<f64> {
+        &self.m_rb
+    }
+
+    /// Added-mass matrix `M_A` (eq. (34)).
+    pub fn m_a(&self) -> &Matrix6<f64> {
+        &self.m_a
+    }
+
+    /// Linear damping matrix `D` (eq. (34)).
+    pub fn d(&self) -> &Matrix6<f64> {
+        &self.d
+    }
+
+    /// Restoring (hydrostatic) matrix `G` (eq. (34)).
+    pub fn g(&self) -> &Matrix6<f64> {
+        &self.g
+    }
+
+    /// The total mass matrix `M = M_RB + M_A` (symmetric positive definite).
+    pub fn mass_matrix(&self) -> Matrix6<f64> {
+        self.m
+    }
+
+    /// The precomputed `M⁻¹ = (M_RB + M_A)⁻¹`.
+    pub fn mass_matrix_inverse(&self) -> &Matrix6<f64> {
+        &self.m_inv
+    }
+
+    /// `(η̇, ν̇)` of eq. (33), (39)–(40) at pose `eta` (NED, m and rad), body
+    /// velocity `nu` (m/s, rad/s), body force `tau` (N, N·m) and NED current
+    /// `current_n` (m/s, irrotational and constant; zero for still water):
+    ///
+    /// ```text
+    /// η̇ = J(η) ν,    v_cᵇ = R(Θ)ᵀ v_cⁿ,    ν_r = ν − [v_cᵇ; 0]
+    /// ν̇ = M⁻¹ (τ − D ν_r − G η) + [v̇_cᵇ; 0],   v̇_cᵇ = −ω × v_cᵇ
+    /// ```
+    ///
+    /// since `ν̇_r = ν̇ − [v̇_cᵇ; 0]`. Property: the motion relative to the water
+    /// is the still-water motion, so a free rig drifts with the current.
+    /// Allocation-free (fixed-size nalgebra, precomputed `M⁻¹`).
+    ///
+    /// # Errors
+    /// [`ModelError::Math`] (gimbal lock) when `|θ|` is within
+    /// `GIMBAL_MARGIN` of 90°; [`ModelError::NonFinite`] naming the first
+    /// non-finite input (`eta(i)`, `nu(i)`, `tau(i)`, `current_n(i)`).
+    pub fn derivative(
+        &self,
+        eta: &Vector6<f64>,
+        nu: &Vector6<f64>,
+        tau: &Vector6<f64>,
+        current_n: &Vector3<f64>,
+    ) -> Result<(Vector6<f64>, Vector6<f64>), ModelError> {
+        let t = tzyx(eta[3], eta[4])?;
+        let r = rzyx(eta[3], eta[4], eta[5]);
+        let v = nu.fixed_rows::<3>(0);
+        let w = Vector3::new(nu[3], nu[4], nu[5]);
+        let lin = r * v;
+        let ang = t * w;
+        let eta_dot = Vector6::new(lin[0], lin[1], lin[2], ang[0], ang[1], ang[2]);
+
+        let vc_b = r.tr_mul(current_n);
+        let nu_r = relative_velocity(nu, &vc_b);
+        let mut nu_dot = self.m_inv * (tau - self.d * nu_r - self.g * eta);
+        let vc_dot = body_current_rate(&w, &vc_b);
+        nu_dot[0] += vc_dot[0];
+        nu_dot[1] += vc_dot[1];
+        nu_dot[2] += vc_dot[2];
+
+        if eta_dot.iter().chain(nu_dot.iter()).all(|x| x.is_finite()) {
+            Ok((eta_dot, nu_dot))
+        } else {
+            ensure_finite_vector(eta.as_slice(), "eta")?;
+            ensure_finite_vector(nu.as_slice(), "nu")?;
+            ensure_finite_vector(tau.as_slice(), "tau")?;
+            ensure_finite_vector(current_n.as_slice(), "current_n")?;
+            // Finite inputs always give a finite result for a validated rig;
+            // report the result itself should that ever fail.
+            ensure_finite_vector(nu_dot.as_slice(), "nu_dot")?;
+            ensure_finite_vector(eta_dot.as_slice(), "eta_dot")?;
+            Ok((eta_dot, nu_dot))
+        }
+    }
+
+    /// [`Rig::derivative`] on the stacked 12-state `x = [η; ν]`, returning
+    /// `ẋ = [η̇; ν̇]`: the shape keel-math's `rk4_step` integrates.
+    ///
+    /// # Errors
+    /// As [`Rig::derivative`].
+    pub fn state_derivative(
+        &self,
+        x: &SVector<f64, 12>,
+        tau: &Vector6<f64>,
+        current_n: &Vector3<f64>,
+    ) -> Result<SVector<f64, 12>, ModelError> {
+        let eta = x.fixed_rows::<6>(0).into_owned();
+        let nu = x.fixed_rows::<6>(6).into_owned();
+        let (eta_dot, nu_dot) = self.derivative(&eta, &nu, tau, current_n)?;
+        let mut xd = SVector::<f64, 12>::zeros();
+        xd.fixed_rows_mut::<6>(0).copy_from(&eta_dot);
+        xd.fixed_rows_mut::<6>(6).copy_from(&nu_dot);
+        Ok(xd)
+    }
+
+    /// The linearization of eq. (33)–(34) about rest at zero attitude
+    /// (`J = I`): `ẋ = A x + B τ` with `x = [η; ν]`,
+    /// `A = [[0, I], [−M⁻¹G, −M⁻¹D]]`, `B = [0; M⁻¹]`. Returns `A`.
+    pub fn linear_system(&self) -> nalgebra::SMatrix<f64, 12, 12> {
+        let mut a = nalgebra::SMatrix::<f64, 12, 12>::zeros();
+        a.fixed_view_mut::<6, 6>(0, 6).copy_from(&Matrix6::identity());
+        a.fixed_view_mut::<6, 6>(6, 0).copy_from(&(-self.m_inv * self.g));
+        a.fixed_view_mut::<6, 6>(6, 6).copy_from(&(-self.m_inv * self.d));
+        a
+    }
+
+    /// The 3-DOF horizontal-plane reduction of eq. (41)–(43): rows and columns
+    /// surge, sway, yaw of `M_RB + M_A` and `D`. See [`Dof3`] for the
+    /// assumptions.
+    pub fn reduce_3dof(&self) -> Dof3 {
+        let pick = |m: &Matrix6<f64>| Matrix3::from_fn(|i, j| m[(HORIZONTAL[i], HORIZONTAL[j])]);
+        Dof3 { m: pick(&self.m), d: pick(&self.d) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use keel_math::rotation::jzyx;
+    use proptest::prelude::*;
+
+    /// A vessel file for the given matrices, plus extra TOML lines.
+    fn toml_of(mass: f64, mats: [(&str, &Matrix6<f64>); 4], extra: &str) -> String {
+        let mut s = format!("name = \"test\"\nmass = {mass:?}\n{extra}\n");
+        for (key, m) in mats {
+            let rows: Vec<String> = (0..6)
+                .map(|i| format!("[{}]", (0..6).map(|j| format!("{:?}", m[(i, j)])).collect::<Vec<_>>().join(", ")))
+                .collect();
+            s += &format!("{key} = [{}]\n", rows.join(", "));
+        }
+        s
+    }
+
+    fn full() -> Rig {
+        Rig::builtin("rig-full").unwrap()
+    }
+
+    fn file_with(edit: impl FnOnce(&mut [Matrix6<f64>; 4])) -> String {
+        let r = full();
+        let mut m = [*r.m_rb(), *r.m_a(), *r.d(), *r.g()];
+        edit(&mut m);
+        toml_of(r.mass(), [("m_rb", &m[0]), ("m_a", &m[1]), ("d", &m[2]), ("g", &m[3])], "")
+    }
+
+    #[test]
+    fn both_datasets_load() {
+        for name in Rig::builtin_names() {
+            let r = Rig::builtin(name).unwrap();
+            assert_eq!(r.name(), name);
+            assert_eq!(r.mass(), 27_162_500.0);
+            assert_relative_eq!(r.mass_matrix() * r.mass_matrix_inverse(), Matrix6::identity(), epsilon = 1e-9);
+        }
+        let e = Rig::builtin("exam2019").unwrap_err();
+        assert!(matches!(e, ModelError::UnknownDataset { .. }));
+        assert!(e.to_string().contains("exam2018, rig-full"));
+    }
+
+    /// Appendix A prints every entry to four decimals of 1e10 (1e9 for D): the
+    /// printed dataset must be the full one rounded, entry by entry.
+    #[test]
+    fn printed_is_full_rounded() {
+        let (p, f) = (Rig::builtin("exam2018").unwrap(), full());
+        for (what, a, b, scale) in [
+            ("M_RB", p.m_rb(), f.m_rb(), 1e10),
+            ("M_A", p.m_a(), f.m_a(), 1e10),
+            ("D", p.d(), f.d(), 1e9),
+            ("G", p.g(), f.g(), 1e10),
+        ] {
+            for i in 0..6 {
+                for j in 0..6 {
+                    let rounded = (b[(i, j)] / scale * 1e4).round() / 1e4 * scale;
+                    assert!(
+                        (a[(i, j)] - rounded).abs() <= 1e-9 * scale,
+                        "{what}({},{}): printed {} vs full {} (rounds to {rounded})",
+                        i + 1,
+                        j + 1,
+                        a[(i, j)],
+                        b[(i, j)]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn file_round_trip() {
+        let r = full();
+        let again = Rig::from_toml_str(&file_with(|_| {})).unwrap();
+        assert_eq!(again.m_rb(), r.m_rb());
+        assert_eq!(again.d(), r.d());
+    }
+
+    #[test]
+    fn names_a_nan_entry() {
+        let text = file_with(|m| m[0][(1, 3)] = f64::NAN).replace("NaN", "nan");
+        let e = Rig::from_toml_str(&text).unwrap_err();
+        assert_eq!(e.to_string(), "M_RB(2,4) is NaN");
+        let text = file_with(|m| m[2][(4, 4)] = f64::INFINITY);
+        assert!(matches!(Rig::from_toml_str(&text), Err(ModelError::NonFinite { ref what, .. }) if what == "D(5,5)"));
+    }
+
+    #[test]
+    fn refuses_asymmetric_and_indefinite() {
+        let e = Rig::from_toml_str(&file_with(|m| m[1][(1, 3)] *= 1.5)).unwrap_err();
+        assert!(matches!(e, ModelError::NotSymmetric { ref what, row: 2, col: 4, .. } if what == "M_A"), "{e}");
+        // Negative added mass in roll that outweighs the rigid body: M indefinite.
+        let e = Rig::from_toml_str(&file_with(|m| m[1][(3, 3)] = -4.0e10)).unwrap_err();
+        assert!(
+            matches!(e, ModelError::NotPositiveDefinite { ref what, kind: "", min_eig } if what == "M" && min_eig < 0.0)
+        );
+        assert!(e.to_string().starts_with("M is not positive definite: smallest eigenvalue -"), "{e}");
+        let e = Rig::from_toml_str(&file_with(|m| m[2][(0, 0)] = -1.0e5)).unwrap_err();
+        assert!(matches!(e, ModelError::NotPositiveDefinite { ref what, kind: "semi", .. } if what == "D"), "{e}");
+        let e = Rig::from_toml_str(&file_with(|m| m[3][(2, 2)] = -1.0e6)).unwrap_err();
+        assert!(matches!(e, ModelError::NotPositiveDefinite { ref what, .. } if what == "G"), "{e}");
+        // Strong D coupling: every diagonal positive, yet D is indefinite.
+        let e = Rig::from_toml_str(&file_with(|m| {
+            m[2][(0, 4)] = -1.0e8;
+            m[2][(4, 0)] = -1.0e8;
+        }))
+        .unwrap_err();
+        assert!(matches!(e, ModelError::NotPositiveDefinite { ref what, .. } if what == "D"), "{e}");
+    }
+
+    #[test]
+    fn refuses_wrong_shapes_and_fields() {
+        let good = file_with(|_| {});
+        let five_rows = good.replacen("g = [[0.0, 0.0, 0.0, 0.0, 0.0, 0.0], ", "g = [", 1);
+        let e = Rig::from_toml_str(&five_rows).unwrap_err();
+        assert_eq!(e.to_string(), "G has the wrong shape: 5 rows, expected 6");
+        let short_row = good.replacen("g = [[0.0, 0.0, 0.0, 0.0, 0.0, 0.0]", "g = [[0.0, 0.0, 0.0, 0.0, 0.0]", 1);
+        let e = Rig::from_toml_str(&short_row).unwrap_err();
+        assert_eq!(e.to_string(), "G has the wrong shape: row 1 has 5 entries, expected 6");
+        let extra = format!("{good}\ncolour = \"red\"\n");
+        let e = Rig::from_toml_str(&extra).unwrap_err();
+        assert!(matches!(e, ModelError::Parse(ref s) if s.contains("colour")), "{e}");
+        let missing = good.replace("mass = ", "mass_kg = ");
+        assert!(matches!(Rig::from_toml_str(&missing), Err(ModelError::Parse(_))));
+        assert!(matches!(Rig::from_toml_str("name = 3"), Err(ModelError::Parse(_))));
+    }
+
+    #[test]
+    fn refuses_bad_mass() {
+        let r = full();
+        let m = [*r.m_rb(), *r.m_a(), *r.d(), *r.g()];
+        let text = toml_of(27_162.5, [("m_rb", &m[0]), ("m_a", &m[1]), ("d", &m[2]), ("g", &m[3])], "");
+        assert!(matches!(Rig::from_toml_str(&text), Err(ModelError::Inconsistent(_))));
+        assert!(matches!(Rig::new(-1.0, m[0], m[1], m[2], m[3]), Err(ModelError::Parameter { .. })));
+        assert!(matches!(Rig::new(f64::NAN, m[0], m[1], m[2], m[3]), Err(ModelError::NonFinite { .. })));
+    }
+
+    #[test]
+    fn derivative_refuses_bad_state() {
+        let r = full();
+        let z = Vector6::zeros();
+        let mut nu = z;
+        nu[2] = f64::NAN;
+        let e = r.derivative(&z, &nu, &z, &Vector3::zeros()).unwrap_err();
+        assert_eq!(e.to_string(), "nu(3) is NaN");
+        let mut eta = z;
+        eta[4] = std::f64::consts::FRAC_PI_2;
+        assert!(matches!(r.derivative(&eta, &z, &z, &Vector3::zeros()), Err(ModelError::Math(_))));
+        let c = Vector3::new(0.0, f64::INFINITY, 0.0);
+        let e = r.derivative(&z, &z, &z, &c).unwrap_err();
+        assert_eq!(e.to_string(), "current_n(2) is infinite (inf)");
+    }
+
+    fn v6() -> impl Strategy<Value = Vector6<f64>> {
+        proptest::array::uniform6(-1.0f64..1.0).prop_map(Vector6::from)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// Against an independent computation: J(η) from keel-math's `jzyx`, the
+        /// relative velocity built by hand, and an LU solve of
+        /// M (ν̇ − [v̇_c; 0]) = τ − D ν_r − G η instead of the precomputed inverse.
+        #[test]
+        fn derivative_matches_independent_solve(eta in v6(), nu in v6(), tau in v6(), cn in -1.0f64..1.0, ce in -1.0f64..1.0) {
+            let rig = full();
+            let eta = eta.component_mul(&Vector6::new(100.0, 100.0, 2.0, 0.2, 0.2, 3.0));
+            let nu = nu.component_mul(&Vector6::new(2.0, 2.0, 0.5, 0.05, 0.05, 0.05));
+            let tau = tau.component_mul(&Vector6::new(1e6, 1e6, 1e6, 1e8, 1e8, 1e8));
+            let vc_n = Vector3::new(cn, ce, 0.0);
+            let (eta_dot, nu_dot) = rig.derivative(&eta, &nu, &tau, &vc_n).unwrap();
+
+            let j = jzyx(&eta).unwrap();
+            let r = j.fixed_view::<3, 3>(0, 0).into_owned();
+            let vc_b = r.transpose() * vc_n;
+            let w = Vector3::new(nu[3], nu[4], nu[5]);
+            let vc_b_dot = -w.cross(&vc_b);
+            let nu_r = nu - Vector6::new(vc_b[0], vc_b[1], vc_b[2], 0.0, 0.0, 0.0);
+            let m = rig.m_rb() + rig.m_a();
+            let rhs = tau - rig.d() * nu_r - rig.g() * eta;
+            let nu_r_dot = m.lu().solve(&rhs).unwrap();
+            let expected = nu_r_dot + Vector6::new(vc_b_dot[0], vc_b_dot[1], vc_b_dot[2], 0.0, 0.0, 0.0);
+            prop_assert!((eta_dot - j * nu).norm() <= 1e-12 * (1.0 + eta_dot.norm()));
+            prop_assert!((nu_dot - expected).norm() <= 1e-9 * (1.0 + expected.norm()), "{nu_dot} vs {expected}");
+
+            let mut x = SVector::<f64, 12>::zeros();
+            x.fixed_rows_mut::<6>(0).copy_from(&eta);
+            x.fixed_rows_mut::<6>(6).copy_from(&nu);
+            let xd = rig.state_derivative(&x, &tau, &vc_n).unwrap();
+            prop_assert_eq!(xd.fixed_rows::<6>(0).into_owned(), eta_dot);
+            prop_assert_eq!(xd.fixed_rows::<6>(6).into_owned(), nu_dot);
+        }
+    }
+
+    /// The body-frame current rate used inside the derivative against central
+    /// differences of R(Θ(t))ᵀ v_cⁿ while the rig rotates with its own η̇.
+    #[test]
+    fn current_term_is_a_finite_difference() {
+        let rig = full();
+        let eta = Vector6::new(0.0, 0.0, 0.0, 0.05, -0.03, 1.2);
+        let nu = Vector6::new(0.0, 0.0, 0.0, 0.02, -0.01, 0.04);
+        let vc_n = Vector3::new(0.7, -0.4, 0.0);
+        let (eta_dot, nu_dot_c) = rig.derivative(&eta, &nu, &Vector6::zeros(), &vc_n).unwrap();
+        let (_, nu_dot_0) = rig.derivative(&eta, &nu, &Vector6::zeros(), &Vector3::zeros()).unwrap();
+        // ν̇(current) − ν̇(still) = M⁻¹ D [v_cᵇ; 0] + [v̇_cᵇ; 0].
+        let h = 1e-6;
+        let vc_b = |e: &Vector6<f64>| rzyx(e[3], e[4], e[5]).transpose() * vc_n;
+        let fd = (vc_b(&(eta + eta_dot * h)) - vc_b(&(eta - eta_dot * h))) / (2.0 * h);
+        let vc = vc_b(&eta);
+        let damping = rig.mass_matrix_inverse() * rig.d() * Vector6::new(vc[0], vc[1], vc[2], 0.0, 0.0, 0.0);
+        let diff = nu_dot_c - nu_dot_0 - damping;
+        assert_relative_eq!(diff.fixed_rows::<3>(0).into_owned(), fd, epsilon = 1e-9);
+        assert!(fd.norm() > 1e-3, "the test needs a rotating rig");
+        assert!(diff.fixed_rows::<3>(3).norm() < 1e-15);
+    }
+
+    #[test]
+    fn reduction_picks_surge_sway_yaw() {
+        let rig = full();
+        let d3 = rig.reduce_3dof();
+        let idx = [0, 1, 5];
+        for i in 0..3 {
+            for j in 0..3 {
+                assert_eq!(d3.m[(i, j)], rig.m_rb()[(idx[i], idx[j])] + rig.m_a()[(idx[i], idx[j])]);
+                assert_eq!(d3.d[(i, j)], rig.d()[(idx[i], idx[j])]);
+            }
+        }
+        // With heave, roll and pitch held at zero the 6-DOF and 3-DOF derivatives agree in the plane.
+        let x3 = SVector::<f64, 6>::new(10.0, -5.0, 0.7, 1.0, 0.3, 0.01);
+        let tau3 = Vector3::new(1e5, -2e5, 3e6);
+        let xd3 = d3.state_derivative(&x3, &tau3).unwrap();
+        let eta = Vector6::new(10.0, -5.0, 0.0, 0.0, 0.0, 0.7);
+        let nu = Vector6::new(1.0, 0.3, 0.0, 0.0, 0.0, 0.01);
+        let (eta_dot, _) = rig.derivative(&eta, &nu, &Vector6::zeros(), &Vector3::zeros()).unwrap();
+        assert_relative_eq!(xd3[0], eta_dot[0], epsilon = 1e-12);
+        assert_relative_eq!(xd3[2], eta_dot[5], epsilon = 1e-12);
+        let nu3 = Vector3::new(1.0, 0.3, 0.01);
+        assert_relative_eq!(d3.m * Vector3::new(xd3[3], xd3[4], xd3[5]) + d3.d * nu3, tau3, epsilon = 1e-6);
+    }
+}
