@@ -2,14 +2,34 @@
 //!
 //! - `verify` runs every exam check (1a–3e): each computes its result by an
 //!   independent route and holds the solution guide against it.
+//! - `sim <dp|ins|tracking> [--config FILE] [--out DIR]` runs one closed-loop
+//!   scenario and writes its signals (CSV) and figures (PNG, SVG).
+//! - `report [--out DIR]` runs the checks and the scenarios and writes one
+//!   self-contained HTML page and a Markdown version.
 //!
 //! Exam knowledge — which question, what the guide claims — lives here and in
 //! `checks/`, never in the library crates.
 
 mod checks;
+// The scenario-facing API (config parsing, figures, progress, outputs) is used
+// by the dp/ins/tracking adapters as they are wired in (issue 8); until then
+// parts of it are exercised only by the tests.
+#[allow(dead_code, reason = "used by the scenario adapters being wired in")]
+mod config;
+#[allow(dead_code, reason = "used by the scenario adapters being wired in")]
+mod error;
+#[allow(dead_code, reason = "used by the scenario adapters being wired in")]
+mod plot;
+#[allow(dead_code, reason = "parallel_runs is the Monte Carlo hook for check 1d and the scenarios")]
+mod progress;
+mod report;
+#[allow(dead_code, reason = "used by the scenario adapters being wired in")]
+mod scenario;
 
 use checks::{Verdict, run_all};
+use clap::builder::PossibleValuesParser;
 use clap::{Parser, Subcommand};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
@@ -33,6 +53,24 @@ enum Cmd {
         #[arg(long)]
         strict: bool,
     },
+    /// Run one closed-loop scenario; write its signals as CSV and its figures as PNG and SVG.
+    Sim {
+        /// Which scenario.
+        #[arg(value_parser = PossibleValuesParser::new(scenario::names()))]
+        scenario: String,
+        /// A TOML file overriding the defaults (the exam's setting).
+        #[arg(long, value_name = "FILE")]
+        config: Option<PathBuf>,
+        /// Output directory [default: out/sim/<scenario>/].
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
+    /// Run every check and scenario; write report.html (self-contained) and report.md.
+    Report {
+        /// Output directory [default: out/report/].
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -55,5 +93,47 @@ fn main() -> ExitCode {
             let pending = results.iter().any(|r| r.verdict == Verdict::Pending);
             if failed || (strict && pending) { ExitCode::FAILURE } else { ExitCode::SUCCESS }
         }
+        Cmd::Sim { scenario, config, out } => match scenario::sim(&scenario, config.as_deref(), out.as_deref()) {
+            Ok(_) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        },
+        Cmd::Report { out } => match report::report(out.as_deref()) {
+            Ok(w) if w.any_failure => {
+                eprintln!("error: a check or a scenario failed; see {}", w.html.display());
+                ExitCode::FAILURE
+            }
+            Ok(_) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
+        Cli::try_parse_from(std::iter::once("xtask").chain(args.iter().copied()))
+    }
+
+    #[test]
+    fn command_line() {
+        let cli = parse(&["sim", "dp", "--config", "a.toml", "--out", "o"]).unwrap();
+        assert!(matches!(cli.cmd, Cmd::Sim { ref scenario, config: Some(_), out: Some(_) } if scenario == "dp"));
+        assert!(matches!(parse(&["report"]).unwrap().cmd, Cmd::Report { out: None }));
+        assert!(matches!(parse(&["verify", "--only", "1f"]).unwrap().cmd, Cmd::Verify { .. }));
+        // Unknown subcommands and scenarios are usage errors that list what exists.
+        let e = parse(&["frobnicate"]).unwrap_err();
+        assert_eq!(e.kind(), clap::error::ErrorKind::InvalidSubcommand);
+        let e = parse(&["sim", "submarine"]).unwrap_err();
+        assert_eq!(e.kind(), clap::error::ErrorKind::InvalidValue);
+        assert!(e.to_string().contains("dp, ins, tracking"), "{e}");
+        assert!(parse(&["sim"]).is_err());
     }
 }

@@ -1,0 +1,50 @@
+//! The one error type of `cargo xtask sim` and `cargo xtask report`; each
+//! variant displays as one line, printed as `error: …` before a non-zero exit.
+
+use crate::config::ConfigError;
+use crate::plot::PlotError;
+
+/// What can stop `sim` or `report`.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The scenario exists on the command line but is not wired in yet.
+    #[error("scenario `{0}` is not built yet (keel_sim::{0} is being written); nothing was run")]
+    NotBuilt(String),
+    /// A bad configuration file.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// A figure could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    /// The scenario itself failed (a library error, an unstable loop ...).
+    #[error("scenario `{scenario}` failed: {message}")]
+    Run {
+        /// Which scenario.
+        scenario: String,
+        /// Its error, as one line.
+        message: String,
+    },
+    /// Writing an output file failed.
+    #[error("{path}: {message}")]
+    Io {
+        /// The file or directory.
+        path: String,
+        /// The operating system's reason.
+        message: String,
+    },
+    /// The checks could not be run.
+    #[error("checks: {0}")]
+    Checks(String),
+}
+
+impl Error {
+    /// A scenario's own error, e.g. `keel_sim::dp::run(..).map_err(|e| Error::run("dp", e))`.
+    pub fn run(scenario: &str, e: impl std::fmt::Display) -> Self {
+        Self::Run { scenario: scenario.into(), message: e.to_string().replace('\n', "; ") }
+    }
+
+    /// A file-system error on `path`.
+    pub fn io(path: &std::path::Path, e: impl std::fmt::Display) -> Self {
+        Self::Io { path: path.display().to_string(), message: e.to_string() }
+    }
+}
