@@ -304,9 +304,10 @@ pub fn to_html(reports: &[Report], sections: &[Section]) -> String {
                 for f in figures {
                     let _ = writeln!(
                         h,
-                        "<figure><img alt=\"{t}\" src=\"data:image/png;base64,{}\"><figcaption>{t}</figcaption></figure>",
+                        "<figure><img alt=\"{}\" src=\"data:image/png;base64,{}\"><figcaption>{} (also as SVG)</figcaption></figure>",
+                        esc(&f.title),
                         f.png_base64,
-                        t = esc(&f.title)
+                        esc(&f.png)
                     );
                 }
                 if !csv.is_empty() {

@@ -178,6 +178,15 @@ pub fn summary_table(summary: &[Summary]) -> String {
 /// already restricts names to the registry).
 pub fn sim(name: &str, config: Option<&Path>, out: Option<&Path>) -> Result<Written, Error> {
     let scenario = find(name).ok_or_else(|| Error::NotBuilt(name.into()))?;
+    run_and_write(scenario, config, out)
+}
+
+/// [`sim`] for a given scenario.
+///
+/// # Errors
+/// As [`sim`].
+pub fn run_and_write(scenario: &dyn Scenario, config: Option<&Path>, out: Option<&Path>) -> Result<Written, Error> {
+    let name = scenario.name();
     if !scenario.available() {
         return Err(Error::NotBuilt(name.into()));
     }
@@ -278,6 +287,23 @@ pub(crate) mod tests {
         let bad = ConfigFile::from_text("toy.toml", "duration = \"long\"\n");
         let e = Toy.run(Some(&bad), &Progress::hidden()).unwrap_err();
         assert!(e.to_string().starts_with("toy.toml:1:12: key `duration`: invalid type"), "{e}");
+    }
+
+    #[test]
+    fn sim_reads_the_config_file_and_writes_to_out() {
+        let dir = tempfile::tempdir().unwrap();
+        let cfg = dir.path().join("toy.toml");
+        std::fs::write(&cfg, "duration = 2.0\n").unwrap();
+        let out = dir.path().join("o");
+        let w = run_and_write(&Toy, Some(&cfg), Some(&out)).unwrap();
+        assert_eq!(w.csv, vec![out.join("signals.csv")]);
+        assert_eq!(std::fs::read_to_string(&w.csv[0]).unwrap().lines().count(), 201);
+        assert!(out.join("states.png").is_file() && out.join("phase.svg").is_file());
+        std::fs::write(&cfg, "[duration]\n").unwrap();
+        let e = run_and_write(&Toy, Some(&cfg), Some(&out)).unwrap_err().to_string();
+        assert!(e.contains("toy.toml:1:1: key `duration`: invalid type"), "{e}");
+        let missing = dir.path().join("missing.toml");
+        assert!(matches!(run_and_write(&Toy, Some(&missing), Some(&out)), Err(Error::Config(_))));
     }
 
     #[test]
