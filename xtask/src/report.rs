@@ -194,7 +194,7 @@ table{border-collapse:collapse;width:100%;font-size:.93em}th,td{border:1px solid
 th{background:#f3f5f7}tr:nth-child(even) td{background:#fafbfc}
 .v{display:inline-block;padding:.05em .55em;border-radius:.8em;font-weight:600;font-size:.88em;white-space:nowrap}
 .agrees{background:#dcf5e1;color:#155724}.erratum{background:#ffe6c2;color:#7a4100}.fails{background:#fbd5d5;color:#8a1010}.pending{background:#e6e8eb;color:#4a5058}
-.ev{font-family:ui-monospace,Menlo,Consolas,monospace;font-size:.9em;white-space:nowrap}
+.ev{font-family:ui-monospace,Menlo,Consolas,monospace;font-size:.9em;overflow-wrap:anywhere}
 .counts span{margin-right:.6em}
 .erratum-box{border-left:5px solid #e59a2f;background:#fff8ee;padding:.6em 1em;margin:1em 0}
 .erratum-box dt{font-weight:600;margin-top:.4em}.erratum-box dd{margin-left:1.2em}

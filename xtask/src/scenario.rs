@@ -7,6 +7,28 @@
 //! [`Scenario`]: parse its config, run it with a progress bar, and say which
 //! figures and summary numbers to show. Until a scenario is wired in, its name
 //! is registered as [`NotBuilt`] and running it is a clear error.
+//!
+//! Wiring one in (here `dp`, assuming `keel_sim::dp` offers a serde `Config`
+//! with `Default` and a `run` returning a `Recorder`) is an adapter plus one
+//! line in [`SCENARIOS`] (`&Dp` in place of its `NotBuilt` entry):
+//!
+//! ```ignore
+//! struct Dp;
+//! impl Scenario for Dp {
+//!     fn name(&self) -> &'static str { "dp" }
+//!     fn about(&self) -> &'static str { "DP station keeping of the rig in a current" }
+//!     fn run(&self, config: Option<&ConfigFile>, progress: &Progress) -> Result<ScenarioOutput, Error> {
+//!         let cfg: keel_sim::dp::Config = crate::config::parse_or_default(config)?;
+//!         let rec = keel_sim::dp::run(&cfg, |k, n| { progress.set_length(n); progress.set_position(k) })
+//!             .map_err(|e| Error::run("dp", e))?;
+//!         let xy = Figure::track_from(&rec, "xy", "Rig track", "y", "x", "rig")?
+//!             .mark("set-point", 0.0, 0.0, MarkerShape::Cross);
+//!         let thrust = Figure::time_from(&rec, "thrust", "Thrust", "t", &["f1", "f2", "f3", "f4"], "thrust")?
+//!             .limit("limit", cfg.f_max);
+//!         Ok(ScenarioOutput::new(rec).figure(xy).figure(thrust).summary("position error RMS", 0.4, "m"))
+//!     }
+//! }
+//! ```
 
 use crate::config::ConfigFile;
 use crate::error::Error;
