@@ -733,6 +733,18 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         synthetic_time().render(&dir).unwrap();
         synthetic_track().render(&dir).unwrap();
+        let t: Vec<f64> = (0..=3000).map(|k| k as f64 * 0.1).collect();
+        let mut thrust = Figure::time("thrust", "Thrust per azimuth thruster", "time [s]", "thrust [kN]");
+        for i in 0..4 {
+            let f = t.iter().map(|t| 600.0 * ((t / 40.0 + i as f64).sin()) * (1.0 - (-t / 30.0).exp())).collect();
+            thrust = thrust.line(&format!("thruster {}", i + 1), t.clone(), f);
+        }
+        thrust
+            .limit("+limit", 550.0)
+            .limit("−limit", -550.0)
+            .shade("thruster 2 failed", 200.0, 300.0)
+            .render(&dir)
+            .unwrap();
     }
 
     #[test]
