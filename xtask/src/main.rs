@@ -6,10 +6,13 @@
 //!   scenario and writes its signals (CSV) and figures (PNG, SVG).
 //! - `report [--out DIR]` runs the checks and the scenarios and writes one
 //!   self-contained HTML page and a Markdown version.
+//! - `bench [--json] [FILTER]` runs the criterion benchmarks in release and
+//!   prints ns per operation (medians).
 //!
 //! Exam knowledge — which question, what the guide claims — lives here and in
 //! `checks/`, never in the library crates.
 
+mod bench;
 mod checks;
 // The scenario-facing API (config parsing, figures, progress, outputs) is used
 // by the dp/ins/tracking adapters as they are wired in (issue 8); until then
@@ -65,6 +68,14 @@ enum Cmd {
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
+    /// Run the criterion benchmarks (release) and print ns per operation (medians).
+    Bench {
+        /// Print JSON only: {"benches": [{name, ns_per_op}]}.
+        #[arg(long)]
+        json: bool,
+        /// Run only the benchmarks whose id contains this text.
+        filter: Option<String>,
+    },
     /// Run every check and scenario; write report.html (self-contained) and report.md.
     Report {
         /// Output directory [default: out/report/].
@@ -95,6 +106,20 @@ fn main() -> ExitCode {
         }
         Cmd::Sim { scenario, config, out } => match scenario::sim(&scenario, config.as_deref(), out.as_deref()) {
             Ok(_) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        },
+        Cmd::Bench { json, filter } => match bench::run(filter.as_deref()) {
+            Ok(r) if r.is_empty() => {
+                eprintln!("error: no benchmark results were written");
+                ExitCode::FAILURE
+            }
+            Ok(r) => {
+                print!("{}", if json { bench::to_json(&r) + "\n" } else { bench::to_table(&r) });
+                ExitCode::SUCCESS
+            }
             Err(e) => {
                 eprintln!("error: {e}");
                 ExitCode::FAILURE
@@ -135,5 +160,6 @@ mod tests {
         assert_eq!(e.kind(), clap::error::ErrorKind::InvalidValue);
         assert!(e.to_string().contains("dp, ins, tracking"), "{e}");
         assert!(parse(&["sim"]).is_err());
+        assert!(matches!(parse(&["bench", "--json"]).unwrap().cmd, Cmd::Bench { json: true, filter: None }));
     }
 }
