@@ -8,3 +8,4 @@
 //!
 //! It depends on keel-math only among Keel's crates.
 #![deny(missing_docs)]
+pub mod thruster;

@@ -1,0 +1,442 @@
+//! Thrusters: thrust `F = K|n|n` along the thruster's angle (eq. (47)), the
+//! generalized force it produces about CO (`[F; r × F]`, all six components),
+//! a layout of several thrusters, and a first-order-lag / rate-limited actuator
+//! for simulation.
+//!
+//! Units: positions in metres in the body frame (x forward, y starboard,
+//! z down, origin CO), forces in newtons, moments in newton-metres,
+//! revolutions `n` in rev/s, angles in radians. `K` is in N/(rev/s)² = N·s².
+
+use keel_math::ssa;
+use nalgebra::{Vector3, Vector6};
+use std::f64::consts::FRAC_PI_2;
+
+/// Everything the thruster model refuses.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ThrusterError {
+    /// A value that must be finite is NaN or infinite.
+    #[error("{what} is not finite ({value})")]
+    NonFinite {
+        /// Which input, e.g. "thruster 2 position.x".
+        what: String,
+        /// The offending value.
+        value: f64,
+    },
+    /// A value that must be strictly positive is not.
+    #[error("{what} must be positive, got {value}")]
+    NonPositive {
+        /// Which input, e.g. "thruster 1 K".
+        what: String,
+        /// The offending value.
+        value: f64,
+    },
+    /// A list of commands does not have one entry per thruster.
+    #[error("expected {expected} thruster commands, got {got}")]
+    LengthMismatch {
+        /// The number of thrusters in the layout.
+        expected: usize,
+        /// The number of commands passed.
+        got: usize,
+    },
+    /// A thruster index outside the layout.
+    #[error("thruster index {index} is out of range for a layout of {len}")]
+    IndexOutOfRange {
+        /// The index passed (0-based).
+        index: usize,
+        /// The number of thrusters in the layout.
+        len: usize,
+    },
+    /// A layout needs at least one thruster.
+    #[error("a thruster layout needs at least one thruster")]
+    Empty,
+}
+
+fn finite(what: impl FnOnce() -> String, value: f64) -> Result<(), ThrusterError> {
+    if value.is_finite() { Ok(()) } else { Err(ThrusterError::NonFinite { what: what(), value }) }
+}
+
+fn positive(what: impl FnOnce() -> String, value: f64) -> Result<(), ThrusterError> {
+    // `!(value > 0.0)` also catches NaN.
+    if value > 0.0 { Ok(()) } else { Err(ThrusterError::NonPositive { what: what(), value }) }
+}
+
+/// What kind of thruster, which decides the direction of its force in the
+/// horizontal plane of the body frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ThrusterKind {
+    /// Azimuth thruster: the force `F` points along `(cos α, sin α, 0)` for any
+    /// angle `α` (eq. (48)); it contributes two columns (x and y force) to the
+    /// extended thrust configuration matrix.
+    Azimuth,
+    /// Tunnel (bow) thruster: the force points along body y, `α = π/2` fixed.
+    Tunnel,
+    /// Main propeller: the force points along body x, `α = 0` fixed.
+    MainPropeller,
+}
+
+impl ThrusterKind {
+    /// The fixed angle (rad) of a non-rotating thruster, `None` for an azimuth.
+    pub fn fixed_angle(self) -> Option<f64> {
+        match self {
+            Self::Azimuth => None,
+            Self::Tunnel => Some(FRAC_PI_2),
+            Self::MainPropeller => Some(0.0),
+        }
+    }
+}
+
+/// Physical limits of one thruster. Rate limits may be `f64::INFINITY`
+/// (no limit); everything must be positive.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThrusterLimits {
+    /// Largest propeller revolutions `|n|` (rev/s).
+    pub n_max: f64,
+    /// Largest thrust magnitude (N). The usable limit is
+    /// `min(thrust_max, K n_max²)`, see [`Thruster::max_thrust`].
+    pub thrust_max: f64,
+    /// Largest rate of change of `n` (rev/s²).
+    pub n_rate_max: f64,
+    /// Largest turning rate of an azimuth (rad/s).
+    pub alpha_rate_max: f64,
+}
+
+impl ThrusterLimits {
+    /// The limits Keel assumes for the exam rig's azimuths (the exam gives
+    /// none): `n_max = 2 rev/s` (120 rpm) so that `K n_max² = 800 kN`, a
+    /// typical bollard pull for a 4–5 MW DP azimuth; `thrust_max = 800 kN`;
+    /// `n` can change by 0.5 rev/s² (zero to full in 4 s); azimuths turn at
+    /// 2 rpm = 12 °/s.
+    pub fn exam2018() -> Self {
+        Self { n_max: 2.0, thrust_max: 800e3, n_rate_max: 0.5, alpha_rate_max: 12f64.to_radians() }
+    }
+}
+
+/// One thruster: its kind, its position `r` relative to CO in the body frame
+/// (m), its thrust coefficient `K` (N/(rev/s)²) and its limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Thruster {
+    kind: ThrusterKind,
+    position: Vector3<f64>,
+    k: f64,
+    limits: ThrusterLimits,
+}
+
+impl Thruster {
+    /// A validated thruster: position finite, `K > 0` finite, `n_max` and
+    /// `thrust_max` positive and finite, rate limits positive (may be infinite).
+    pub fn new(
+        kind: ThrusterKind,
+        position: Vector3<f64>,
+        k: f64,
+        limits: ThrusterLimits,
+    ) -> Result<Self, ThrusterError> {
+        for (axis, v) in ["x", "y", "z"].iter().zip(position.iter()) {
+            finite(|| format!("position.{axis}"), *v)?;
+        }
+        finite(|| "K".into(), k)?;
+        positive(|| "K".into(), k)?;
+        finite(|| "n_max".into(), limits.n_max)?;
+        positive(|| "n_max".into(), limits.n_max)?;
+        finite(|| "thrust_max".into(), limits.thrust_max)?;
+        positive(|| "thrust_max".into(), limits.thrust_max)?;
+        positive(|| "n_rate_max".into(), limits.n_rate_max)?;
+        positive(|| "alpha_rate_max".into(), limits.alpha_rate_max)?;
+        Ok(Self { kind, position, k, limits })
+    }
+
+    /// The kind of thruster.
+    pub fn kind(&self) -> ThrusterKind {
+        self.kind
+    }
+
+    /// Position `r` relative to CO, body frame (m).
+    pub fn position(&self) -> Vector3<f64> {
+        self.position
+    }
+
+    /// Thrust coefficient `K` (N/(rev/s)²).
+    pub fn k(&self) -> f64 {
+        self.k
+    }
+
+    /// The limits.
+    pub fn limits(&self) -> ThrusterLimits {
+        self.limits
+    }
+
+    /// The usable thrust limit `min(thrust_max, K n_max²)` (N).
+    pub fn max_thrust(&self) -> f64 {
+        self.limits.thrust_max.min(self.k * self.limits.n_max * self.limits.n_max)
+    }
+
+    /// Signed thrust `F = K|n|n` (N), eq. (47) with `K = 200 kN` per (rev/s)².
+    pub fn thrust(&self, n: f64) -> f64 {
+        self.k * n.abs() * n
+    }
+
+    /// The revolutions that produce the signed thrust `f`: the inverse of
+    /// [`thrust`](Self::thrust), `n = sign(f) √(|f|/K)` (rev/s).
+    pub fn revolutions(&self, f: f64) -> f64 {
+        f.signum() * (f.abs() / self.k).sqrt()
+    }
+
+    /// Unit direction of the force in the body frame: `(cos α, sin α, 0)` for
+    /// an azimuth; the fixed direction for a tunnel thruster or main propeller
+    /// (`alpha` is then ignored).
+    pub fn direction(&self, alpha: f64) -> Vector3<f64> {
+        let a = self.kind.fixed_angle().unwrap_or(alpha);
+        Vector3::new(a.cos(), a.sin(), 0.0)
+    }
+
+    /// Force in the body frame (N): `F = K|n|n (cos α, sin α, 0)`, eq. (47)–(48).
+    pub fn force_body(&self, n: f64, alpha: f64) -> Vector3<f64> {
+        self.direction(alpha) * self.thrust(n)
+    }
+
+    /// Generalized force about CO, `[F; r × F]` (N, N·m): surge, sway, heave
+    /// force and roll, pitch, yaw moment. With `F_z = 0` this is
+    /// `K = −z F_y`, `M = z F_x`, `N = x F_y − y F_x` (eq. (49), (58)).
+    pub fn generalized_force(&self, n: f64, alpha: f64) -> Vector6<f64> {
+        let f = self.force_body(n, alpha);
+        let m = self.position.cross(&f);
+        Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z)
+    }
+}
+
+/// An ordered set of thrusters; commands are given in the same order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ThrusterLayout {
+    thrusters: Vec<Thruster>,
+}
+
+impl ThrusterLayout {
+    /// A layout of at least one thruster (each already validated by
+    /// [`Thruster::new`]).
+    pub fn new(thrusters: Vec<Thruster>) -> Result<Self, ThrusterError> {
+        if thrusters.is_empty() {
+            return Err(ThrusterError::Empty);
+        }
+        Ok(Self { thrusters })
+    }
+
+    /// The exam rig (Figure 1): four azimuths at (−40,−20,10), (−40,20,10),
+    /// (40,−20,10), (40,20,10) m, numbered in that order, each with
+    /// `F = 200|n|n` kN (eq. (47), `K = 2·10⁵ N/(rev/s)²`) and the limits of
+    /// [`ThrusterLimits::exam2018`] (800 kN each).
+    pub fn exam2018() -> Self {
+        let positions = [(-40.0, -20.0), (-40.0, 20.0), (40.0, -20.0), (40.0, 20.0)];
+        let thrusters = positions
+            .iter()
+            .map(|&(x, y)| Thruster {
+                kind: ThrusterKind::Azimuth,
+                position: Vector3::new(x, y, 10.0),
+                k: 200e3,
+                limits: ThrusterLimits::exam2018(),
+            })
+            .collect();
+        Self { thrusters }
+    }
+
+    /// The thrusters, in command order.
+    pub fn thrusters(&self) -> &[Thruster] {
+        &self.thrusters
+    }
+
+    /// Number of thrusters.
+    pub fn len(&self) -> usize {
+        self.thrusters.len()
+    }
+
+    /// Always false: a layout has at least one thruster.
+    pub fn is_empty(&self) -> bool {
+        self.thrusters.is_empty()
+    }
+
+    /// The same layout with thruster `index` (0-based) removed, e.g. after a
+    /// failure. Refuses an out-of-range index and removing the last thruster.
+    pub fn without(&self, index: usize) -> Result<Self, ThrusterError> {
+        if index >= self.len() {
+            return Err(ThrusterError::IndexOutOfRange { index, len: self.len() });
+        }
+        let mut thrusters = self.thrusters.clone();
+        thrusters.remove(index);
+        Self::new(thrusters)
+    }
+
+    /// Total generalized force about CO, `Σ [F_i; r_i × F_i]` (N, N·m), for
+    /// commands `(n_i, α_i)` in layout order. Extra commands are ignored and
+    /// missing ones count as thrusters at rest; use
+    /// [`try_generalized_force`](Self::try_generalized_force) to have that and
+    /// non-finite commands refused.
+    pub fn generalized_force(&self, commands: &[(f64, f64)]) -> Vector6<f64> {
+        self.thrusters.iter().zip(commands).map(|(t, &(n, a))| t.generalized_force(n, a)).sum()
+    }
+
+    /// [`generalized_force`](Self::generalized_force) that refuses a command
+    /// list of the wrong length or with a non-finite entry.
+    pub fn try_generalized_force(&self, commands: &[(f64, f64)]) -> Result<Vector6<f64>, ThrusterError> {
+        if commands.len() != self.len() {
+            return Err(ThrusterError::LengthMismatch { expected: self.len(), got: commands.len() });
+        }
+        for (i, &(n, a)) in commands.iter().enumerate() {
+            finite(|| format!("n of thruster {}", i + 1), n)?;
+            finite(|| format!("alpha of thruster {}", i + 1), a)?;
+        }
+        Ok(self.generalized_force(commands))
+    }
+}
+
+/// Actuator state of one thruster for simulation: the actual revolutions `n`
+/// follow the command through an optional first-order lag `T_n ṅ + n = n_c`
+/// (discretized exactly over a step) and the rate limit `n_rate_max`; the angle
+/// `α` turns towards the command the short way round at most `alpha_rate_max`.
+/// Commands beyond `±n_max` are clamped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThrusterActuator {
+    n: f64,
+    alpha: f64,
+    lag: Option<f64>,
+    limits: ThrusterLimits,
+    fixed_angle: Option<f64>,
+}
+
+impl ThrusterActuator {
+    /// An actuator at rest (`n = 0`, `α` = the fixed angle or 0) for `thruster`;
+    /// `lag` is the time constant `T_n` (s), `None` for no lag.
+    pub fn new(thruster: &Thruster, lag: Option<f64>) -> Result<Self, ThrusterError> {
+        if let Some(t) = lag {
+            finite(|| "lag time constant".into(), t)?;
+            positive(|| "lag time constant".into(), t)?;
+        }
+        let fixed_angle = thruster.kind().fixed_angle();
+        Ok(Self { n: 0.0, alpha: fixed_angle.unwrap_or(0.0), lag, limits: thruster.limits(), fixed_angle })
+    }
+
+    /// Actual revolutions (rev/s).
+    pub fn n(&self) -> f64 {
+        self.n
+    }
+
+    /// Actual angle (rad, in `[-π, π)`).
+    pub fn alpha(&self) -> f64 {
+        self.alpha
+    }
+
+    /// Advances the state by `dt` seconds towards the command `(n_c, α_c)` and
+    /// returns the new `(n, α)`. Refuses a non-finite command or a
+    /// non-positive `dt`, leaving the state unchanged.
+    pub fn step(&mut self, n_cmd: f64, alpha_cmd: f64, dt: f64) -> Result<(f64, f64), ThrusterError> {
+        finite(|| "n command".into(), n_cmd)?;
+        finite(|| "alpha command".into(), alpha_cmd)?;
+        finite(|| "dt".into(), dt)?;
+        positive(|| "dt".into(), dt)?;
+        let target = n_cmd.clamp(-self.limits.n_max, self.limits.n_max);
+        let wanted = match self.lag {
+            Some(t) => self.n + (target - self.n) * (1.0 - (-dt / t).exp()),
+            None => target,
+        };
+        let dn_max = self.limits.n_rate_max * dt;
+        self.n += (wanted - self.n).clamp(-dn_max, dn_max);
+        if self.fixed_angle.is_none() {
+            let da_max = self.limits.alpha_rate_max * dt;
+            self.alpha = ssa(self.alpha + ssa(alpha_cmd - self.alpha).clamp(-da_max, da_max));
+        }
+        Ok((self.n, self.alpha))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use proptest::prelude::*;
+
+    #[test]
+    fn exam_layout_roll_pitch_yaw_by_hand() {
+        let l = ThrusterLayout::exam2018();
+        // Thruster 1 at (−40, −20, 10), 1 rev/s pointing to starboard (α = 90°): F_y = 200 kN.
+        let t = l.thrusters()[0].generalized_force(1.0, FRAC_PI_2);
+        assert_relative_eq!(t[1], 200e3, epsilon = 1e-6);
+        assert_relative_eq!(t[3], -10.0 * 200e3, epsilon = 1e-6); // K = −z F_y
+        assert_relative_eq!(t[4], 0.0, epsilon = 1e-6);
+        assert_relative_eq!(t[5], -40.0 * 200e3, epsilon = 1e-6); // N = x F_y
+        // Forward: M = z F_x, N = −y F_x.
+        let t = l.thrusters()[0].generalized_force(-1.0, 0.0);
+        assert_relative_eq!(t[0], -200e3, epsilon = 1e-6);
+        assert_relative_eq!(t[4], 10.0 * -200e3, epsilon = 1e-6);
+        assert_relative_eq!(t[5], 20.0 * -200e3, epsilon = 1e-6);
+        assert_relative_eq!(l.thrusters()[0].max_thrust(), 800e3);
+    }
+
+    #[test]
+    fn fixed_kinds_ignore_alpha() {
+        let t =
+            Thruster::new(ThrusterKind::Tunnel, Vector3::new(30.0, 0.0, 2.0), 1e4, ThrusterLimits::exam2018()).unwrap();
+        assert_relative_eq!(t.force_body(1.0, 1.234), Vector3::new(0.0, 1e4, 0.0), epsilon = 1e-9);
+    }
+
+    #[test]
+    fn bad_inputs_are_refused() {
+        let lim = ThrusterLimits::exam2018();
+        let p = Vector3::new(0.0, 0.0, 0.0);
+        assert!(matches!(
+            Thruster::new(ThrusterKind::Azimuth, Vector3::new(f64::NAN, 0.0, 0.0), 1.0, lim),
+            Err(ThrusterError::NonFinite { .. })
+        ));
+        assert!(matches!(Thruster::new(ThrusterKind::Azimuth, p, 0.0, lim), Err(ThrusterError::NonPositive { .. })));
+        let bad = ThrusterLimits { n_max: -1.0, ..lim };
+        assert!(Thruster::new(ThrusterKind::Azimuth, p, 1.0, bad).is_err());
+        let bad = ThrusterLimits { alpha_rate_max: f64::NAN, ..lim };
+        assert!(Thruster::new(ThrusterKind::Azimuth, p, 1.0, bad).is_err());
+        assert_eq!(ThrusterLayout::new(vec![]), Err(ThrusterError::Empty));
+        let l = ThrusterLayout::exam2018();
+        assert!(matches!(l.try_generalized_force(&[(1.0, 0.0)]), Err(ThrusterError::LengthMismatch { .. })));
+        assert!(l.try_generalized_force(&[(1.0, 0.0), (f64::NAN, 0.0), (0.0, 0.0), (0.0, 0.0)]).is_err());
+        assert!(matches!(l.without(4), Err(ThrusterError::IndexOutOfRange { .. })));
+        assert_eq!(l.without(1).unwrap().len(), 3);
+    }
+
+    #[test]
+    fn actuator_respects_rate_limits_and_lag() {
+        let l = ThrusterLayout::exam2018();
+        let mut a = ThrusterActuator::new(&l.thrusters()[0], Some(2.0)).unwrap();
+        let dt = 0.1;
+        let mut prev = (a.n(), a.alpha());
+        for _ in 0..400 {
+            let (n, al) = a.step(5.0, 3.0, dt).unwrap();
+            assert!((n - prev.0).abs() <= 0.5 * dt + 1e-12);
+            assert!(ssa(al - prev.1).abs() <= 12f64.to_radians() * dt + 1e-12);
+            prev = (n, al);
+        }
+        // Clamped to n_max, and α reached the command.
+        assert_relative_eq!(a.n(), 2.0, epsilon = 1e-6);
+        assert_relative_eq!(a.alpha(), 3.0, epsilon = 1e-9);
+        // The short way round: from 3.0 to −3.0 is 0.28 rad through ±π, 1.35 s at 12 °/s.
+        for _ in 0..13 {
+            a.step(2.0, -3.0, dt).unwrap();
+            assert!(a.alpha().abs() > 3.0, "turned the long way: {}", a.alpha());
+        }
+        for _ in 0..2 {
+            a.step(2.0, -3.0, dt).unwrap();
+        }
+        assert_relative_eq!(a.alpha(), -3.0, epsilon = 1e-9);
+        assert!(a.step(1.0, 0.0, 0.0).is_err());
+        assert!(ThrusterActuator::new(&l.thrusters()[0], Some(-1.0)).is_err());
+    }
+
+    proptest! {
+        #[test]
+        fn moment_is_r_cross_f(n in -2.0f64..2.0, alpha in -4.0f64..4.0, x in -50.0f64..50.0, y in -50.0f64..50.0, z in -20.0f64..20.0) {
+            let t = Thruster::new(ThrusterKind::Azimuth, Vector3::new(x, y, z), 200e3, ThrusterLimits::exam2018()).unwrap();
+            let g = t.generalized_force(n, alpha);
+            let f = 200e3 * n.abs() * n;
+            let (fx, fy) = (f * alpha.cos(), f * alpha.sin());
+            // Component by component: K = y F_z − z F_y, M = z F_x − x F_z, N = x F_y − y F_x.
+            let scale = 1.0 + f.abs() * 100.0;
+            prop_assert!((g[3] - (-z * fy)).abs() < 1e-9 * scale);
+            prop_assert!((g[4] - z * fx).abs() < 1e-9 * scale);
+            prop_assert!((g[5] - (x * fy - y * fx)).abs() < 1e-9 * scale);
+            prop_assert!((t.revolutions(t.thrust(n)) - n).abs() < 1e-9);
+        }
+    }
+}
