@@ -1,0 +1,180 @@
+//! Unconstrained allocation: the weighted pseudo-inverse (eq. (55)–(56)) and
+//! the quadrant-correct extraction of `n_i`, `α_i` (the corrected eq. (57)).
+
+use crate::config::{Column, ThrustConfig, rank_of};
+use crate::error::check_demand;
+use crate::{AllocationError, MAX_THRUSTERS};
+use keel_models::thruster::ThrusterLayout;
+use nalgebra::{DMatrix, Matrix2x3, Vector2, Vector3};
+
+/// Commands for every thruster of a layout, in layout order, in fixed-size
+/// storage (no heap). `commands[i] = (n_i, α_i)` in rev/s and rad; `forces[i]`
+/// the horizontal force `(F_x, F_y)` (N) the allocation asked of thruster `i`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AzimuthCommands {
+    len: usize,
+    commands: [(f64, f64); MAX_THRUSTERS],
+    forces: [Vector2<f64>; MAX_THRUSTERS],
+}
+
+impl AzimuthCommands {
+    pub(crate) fn zeros(len: usize) -> Self {
+        Self { len, commands: [(0.0, 0.0); MAX_THRUSTERS], forces: [Vector2::zeros(); MAX_THRUSTERS] }
+    }
+
+    /// `(n_i, α_i)` per thruster, ready for `ThrusterLayout::generalized_force`.
+    pub fn as_slice(&self) -> &[(f64, f64)] {
+        &self.commands[..self.len]
+    }
+
+    /// The horizontal force `(F_x, F_y)` (N) per thruster.
+    pub fn forces(&self) -> &[Vector2<f64>] {
+        &self.forces[..self.len]
+    }
+
+    /// Number of thrusters.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// True for a layout of no thrusters (never produced by Keel's allocators).
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    pub(crate) fn set(&mut self, i: usize, cmd: (f64, f64), force: Vector2<f64>) {
+        self.commands[i] = cmd;
+        self.forces[i] = force;
+    }
+}
+
+/// Per-thruster data the extraction needs, fixed size.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Extract {
+    /// Thrust coefficient K (N/(rev/s)²).
+    pub k: f64,
+    /// `Some(angle)` for a fixed-direction thruster.
+    pub fixed: Option<f64>,
+}
+
+impl Extract {
+    /// `(n, α)` from the force `(F_x, F_y)`: `n = √(|F|/K)`, `α = atan2(F_y, F_x)`
+    /// for an azimuth (always `n ≥ 0`, every quadrant); `n = sign(f)√(|f|/K)` at
+    /// the fixed angle for a fixed thruster whose signed thrust is `f = F_x`.
+    #[inline]
+    pub fn command(&self, f: Vector2<f64>) -> (f64, f64) {
+        match self.fixed {
+            None => (((f.x * f.x + f.y * f.y).sqrt() / self.k).sqrt(), f.y.atan2(f.x)),
+            Some(a) => (f.x.signum() * (f.x.abs() / self.k).sqrt(), a),
+        }
+    }
+}
+
+/// The weighted pseudo-inverse allocator, factorized once per layout:
+/// `u = W⁻¹ T_eᵀ (T_e W⁻¹ T_eᵀ)⁻¹ τ₃` minimizes `uᵀ W u` subject to
+/// `T_e u = τ₃` (eq. (55)–(56); the guide's `u_e = u / k`). An azimuth's two
+/// columns share its weight, so the cost is isotropic per azimuth.
+///
+/// [`allocate`](Self::allocate) does no heap allocation: the factorized map is
+/// stored as one 2 × 3 block per thruster.
+#[doc(alias = "pinv")]
+#[derive(Debug, Clone, PartialEq)]
+pub struct PseudoInverse {
+    len: usize,
+    blocks: [Matrix2x3<f64>; MAX_THRUSTERS],
+    extract: [Extract; MAX_THRUSTERS],
+}
+
+pub(crate) fn check_weights(weights: &[f64], len: usize) -> Result<(), AllocationError> {
+    if weights.len() != len {
+        return Err(AllocationError::BadWeights(format!("{} weights for {len} thrusters", weights.len())));
+    }
+    for (i, w) in weights.iter().enumerate() {
+        if !(w.is_finite() && *w > 0.0) {
+            return Err(AllocationError::BadWeights(format!("weight of thruster {} is {w}", i + 1)));
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn extract_data(layout: &ThrusterLayout) -> [Extract; MAX_THRUSTERS] {
+    let mut e = [Extract { k: 1.0, fixed: None }; MAX_THRUSTERS];
+    for (slot, t) in e.iter_mut().zip(layout.thrusters()) {
+        *slot = Extract { k: t.k(), fixed: t.kind().fixed_angle() };
+    }
+    e
+}
+
+impl PseudoInverse {
+    /// Factorizes the allocator for `layout` with one positive weight per
+    /// thruster. Errors: more than [`MAX_THRUSTERS`], bad weights, or a
+    /// weighted `T_e` of rank below 3 ([`AllocationError::RankDeficient`]).
+    pub fn new(layout: &ThrusterLayout, weights: &[f64]) -> Result<Self, AllocationError> {
+        let len = layout.len();
+        if len > MAX_THRUSTERS {
+            return Err(AllocationError::TooManyThrusters { got: len, max: MAX_THRUSTERS });
+        }
+        check_weights(weights, len)?;
+        let config = ThrustConfig::new(layout);
+        let te = config.te3();
+        let winv: Vec<f64> = config
+            .columns()
+            .iter()
+            .map(|c| match *c {
+                Column::AzimuthX { thruster } | Column::AzimuthY { thruster } | Column::Fixed { thruster } => {
+                    1.0 / weights[thruster]
+                }
+            })
+            .collect();
+        let winv = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(winv));
+        let half = &te * winv.map(f64::sqrt);
+        let (rank, smallest) = rank_of(&half);
+        if rank < 3 {
+            return Err(AllocationError::RankDeficient { rank, smallest_singular_value: smallest });
+        }
+        let gram = &te * &winv * te.transpose();
+        let gram_inv =
+            gram.try_inverse().ok_or(AllocationError::RankDeficient { rank: 2, smallest_singular_value: smallest })?;
+        let pinv = &winv * te.transpose() * gram_inv; // c × 3
+        let mut blocks = [Matrix2x3::zeros(); MAX_THRUSTERS];
+        for (c, col) in config.columns().iter().enumerate() {
+            let (thruster, row) = match *col {
+                Column::AzimuthX { thruster } | Column::Fixed { thruster } => (thruster, 0),
+                Column::AzimuthY { thruster } => (thruster, 1),
+            };
+            for j in 0..3 {
+                blocks[thruster][(row, j)] = pinv[(c, j)];
+            }
+        }
+        Ok(Self { len, blocks, extract: extract_data(layout) })
+    }
+
+    /// [`new`](Self::new) with equal weights.
+    pub fn unweighted(layout: &ThrusterLayout) -> Result<Self, AllocationError> {
+        Self::new(layout, &vec![1.0; layout.len()])
+    }
+
+    /// Allocates `τ₃ = [X, Y, N]` (N, N, N·m): per thruster the force
+    /// `(F_x, F_y)` of the pseudo-inverse and the `(n_i, α_i)` that produce it,
+    /// `α_i = atan2(F_y, F_x)` (quadrant-correct, unlike eq. (57)'s arctan).
+    /// Limits are ignored. Refuses a non-finite demand. No heap allocation.
+    pub fn allocate(&self, tau3: &Vector3<f64>) -> Result<AzimuthCommands, AllocationError> {
+        check_demand(tau3)?;
+        let mut out = AzimuthCommands::zeros(self.len);
+        for i in 0..self.len {
+            let f = self.blocks[i] * tau3;
+            out.set(i, self.extract[i].command(f), f);
+        }
+        Ok(out)
+    }
+
+    /// Number of thrusters.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Always false for a constructed allocator.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
