@@ -37,5 +37,6 @@ pub mod error;
 pub mod modes;
 pub mod rig;
 pub mod ship;
+pub mod thruster;
 
 pub use error::ModelError;
