@@ -1,9 +1,41 @@
 //! # keel-estimation
 //!
-//! State estimation for Keel (being built): a discrete Kalman filter over
-//! fixed-size matrices, the INS aided by GNSS of Problem 1 (eq. (1)–(12)), the
-//! heading and gyro-bias observer of eq. (14)–(15), body-velocity
-//! reconstruction (eq. (28)–(32)) and seeded sensor simulation.
+//! State estimation for Keel: a discrete Kalman filter over fixed-size
+//! matrices ([`KalmanFilter`]), the INS aided by GNSS of Problem 1 ([`InsGnss`],
+//! eq. (7)–(12)), the heading and gyro-bias observer of eq. (14)–(15)
+//! ([`HeadingObserver`]), body-velocity reconstruction (eq. (28)–(32)),
+//! chi-square quantiles for consistency bounds and gates, and seeded sensor
+//! simulation (eq. (3)–(6), (13)).
 //!
-//! It depends on keel-math only among Keel's crates.
+//! ```
+//! use keel_estimation::{InsGnss, InsGnssConfig, ins::{Mat9, Vec9}};
+//! use nalgebra::Vector3;
+//!
+//! let mut ins = InsGnss::new(InsGnssConfig::default(), Vec9::zeros(), Mat9::identity()).unwrap();
+//! // Level and at rest: the accelerometer reads −gⁿ.
+//! for _ in 0..100 {
+//!     ins.predict(&Vector3::new(0.0, 0.0, -9.81), 0.0).unwrap();
+//! }
+//! let p_before = ins.covariance()[(0, 0)];
+//! let inn = ins.update_gnss(&Vector3::new(0.2, -0.1, 0.0)).unwrap();
+//! assert!(inn.accepted && ins.covariance()[(0, 0)] < p_before);
+//! ```
+//!
+//! What it deliberately does not do: no strapdown attitude (roll and pitch are
+//! zero by assumption of eq. (1)–(5)), no Earth rotation, no lever arms, and no
+//! I/O. It depends on keel-math only among Keel's crates.
 #![deny(missing_docs)]
+
+pub mod body;
+pub mod chi2;
+pub mod error;
+pub mod ins;
+pub mod kalman;
+pub mod observer;
+pub mod sensors;
+
+pub use chi2::{chi2_cdf, chi2_quantile};
+pub use error::EstimationError;
+pub use ins::{Discretization, InsGnss, InsGnssConfig};
+pub use kalman::{Innovation, KalmanFilter};
+pub use observer::HeadingObserver;

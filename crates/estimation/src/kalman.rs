@@ -1,0 +1,231 @@
+//! A discrete Kalman filter over fixed-size matrices (no heap in predict or update).
+//!
+//! Model: `x[k+1] = A_d x[k] + B_d u[k] + w[k]`, `cov(w) = Q_d`;
+//! `y[k] = C x[k] + v[k]`, `cov(v) = R` (the discrete form of eq. (7)–(8)).
+
+use crate::error::EstimationError;
+use keel_math::discretize::Discrete;
+use keel_math::validate::{ensure_finite, ensure_positive_definite, ensure_positive_semidefinite};
+use nalgebra::{Cholesky, SMatrix, SVector};
+
+/// What one measurement update found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Innovation<const M: usize> {
+    /// The innovation `ν = y − C x̂⁻` (measurement units).
+    pub nu: SVector<f64, M>,
+    /// Its covariance `S = C P⁻ Cᵀ + R`.
+    pub s: SMatrix<f64, M, M>,
+    /// The normalized innovation squared `NIS = νᵀ S⁻¹ ν`, χ²(M) for a consistent filter.
+    pub nis: f64,
+    /// `false` if a chi-square gate rejected the measurement (the state is then unchanged).
+    pub accepted: bool,
+}
+
+/// A linear Kalman filter with state size `N` and measurement size `M`:
+/// the estimate `x̂` and its covariance `P` (symmetric positive definite).
+#[derive(Debug, Clone, PartialEq)]
+pub struct KalmanFilter<const N: usize, const M: usize> {
+    x: SVector<f64, N>,
+    p: SMatrix<f64, N, N>,
+}
+
+fn first_non_finite<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>, what: &str) -> EstimationError {
+    match ensure_finite(m, what) {
+        Err(e) => e.into(),
+        Ok(()) => EstimationError::NonFinite { what: format!("result computed from {what}"), value: f64::NAN },
+    }
+}
+
+impl<const N: usize, const M: usize> KalmanFilter<N, M> {
+    /// A filter starting from `x̂₀` with covariance `P₀`.
+    ///
+    /// # Errors
+    /// [`EstimationError::NonFinite`] for a non-finite `x̂₀`, and
+    /// [`EstimationError::NotPositiveDefinite`] unless `P₀` is symmetric positive definite.
+    pub fn new(x0: SVector<f64, N>, p0: SMatrix<f64, N, N>) -> Result<Self, EstimationError> {
+        ensure_finite(&x0, "x0")?;
+        ensure_positive_definite(&p0, "P0")?;
+        Ok(Self { x: x0, p: p0 })
+    }
+
+    /// The estimate `x̂`.
+    pub fn state(&self) -> &SVector<f64, N> {
+        &self.x
+    }
+
+    /// The covariance `P`.
+    pub fn covariance(&self) -> &SMatrix<f64, N, N> {
+        &self.p
+    }
+
+    /// Replaces estimate and covariance after a structured time update computed
+    /// by a caller in this crate that has checked both are finite.
+    pub(crate) fn set_trusted(&mut self, x: SVector<f64, N>, p: SMatrix<f64, N, N>) {
+        self.x = x;
+        self.p = p;
+    }
+
+    /// Time update with a validated process noise: `Q_d` must be symmetric
+    /// positive semidefinite (checked here, by an eigen-decomposition — use
+    /// [`Self::predict_trusted`] in a hot loop whose `Q_d` is PSD by construction).
+    ///
+    /// # Errors
+    /// As [`Self::predict_trusted`], plus [`EstimationError::NotPositiveDefinite`] for `Q_d`.
+    pub fn predict<const U: usize>(&mut self, d: &Discrete<N, U>, u: &SVector<f64, U>) -> Result<(), EstimationError> {
+        ensure_positive_semidefinite(&d.qd, "Q_d")?;
+        self.predict_trusted(d, u)
+    }
+
+    /// Time update `x̂ ← A_d x̂ + B_d u`, `P ← A_d P A_dᵀ + Q_d` (symmetrized),
+    /// trusting that `Q_d` is symmetric positive semidefinite. Allocates nothing.
+    ///
+    /// # Errors
+    /// [`EstimationError::NonFinite`] if any input is NaN or infinite (found
+    /// through the result, then named); the filter is then unchanged.
+    pub fn predict_trusted<const U: usize>(
+        &mut self,
+        d: &Discrete<N, U>,
+        u: &SVector<f64, U>,
+    ) -> Result<(), EstimationError> {
+        let x = d.ad * self.x + d.bd * u;
+        let ap = d.ad * self.p;
+        let mut p = d.qd;
+        p.gemm(1.0, &ap, &d.ad.transpose(), 1.0);
+        let p = (p + p.transpose()) * 0.5;
+        if !(x.iter().all(|v| v.is_finite()) && p.iter().all(|v| v.is_finite())) {
+            return Err(if u.iter().any(|v| !v.is_finite()) {
+                first_non_finite(u, "u")
+            } else if d.ad.iter().any(|v| !v.is_finite()) {
+                first_non_finite(&d.ad, "A_d")
+            } else if d.bd.iter().any(|v| !v.is_finite()) {
+                first_non_finite(&d.bd, "B_d")
+            } else {
+                first_non_finite(&d.qd, "Q_d")
+            });
+        }
+        self.x = x;
+        self.p = p;
+        Ok(())
+    }
+
+    /// Measurement update in Joseph form,
+    /// `K = P Cᵀ S⁻¹`, `x̂ ← x̂ + K ν`, `P ← (I − KC) P (I − KC)ᵀ + K R Kᵀ` (symmetrized),
+    /// which keeps `P` symmetric positive definite for any gain.
+    ///
+    /// With `gate = Some(g)`, a measurement with `NIS > g` is rejected: the
+    /// innovation is returned with `accepted = false` and the filter is unchanged
+    /// (use [`crate::chi2_quantile`]`(0.999, M)` for a 0.1 % false-alarm gate).
+    ///
+    /// # Errors
+    /// [`EstimationError::NonFinite`] for a non-finite `y`, `C` or `R`;
+    /// [`EstimationError::NotPositiveDefinite`] if `R` is not SPD (Cholesky);
+    /// [`EstimationError::SingularInnovation`] if `S` cannot be factored. The
+    /// filter is unchanged after any error.
+    pub fn update(
+        &mut self,
+        y: &SVector<f64, M>,
+        c: &SMatrix<f64, M, N>,
+        r: &SMatrix<f64, M, M>,
+        gate: Option<f64>,
+    ) -> Result<Innovation<M>, EstimationError> {
+        ensure_finite(y, "y")?;
+        ensure_finite(c, "C")?;
+        ensure_finite(r, "R")?;
+        if (r - r.transpose()).amax() > 1e-9 * r.amax() || Cholesky::new(*r).is_none() {
+            return Err(EstimationError::NotPositiveDefinite {
+                what: "R".into(),
+                detail: "Cholesky factorization failed or R is not symmetric".into(),
+            });
+        }
+        let nu = y - c * self.x;
+        let cp = c * self.p;
+        let s = cp * c.transpose() + r;
+        let s = (s + s.transpose()) * 0.5;
+        let chol = Cholesky::new(s).ok_or(EstimationError::SingularInnovation)?;
+        let nis = nu.dot(&chol.solve(&nu));
+        if !nis.is_finite() {
+            return Err(EstimationError::SingularInnovation);
+        }
+        if let Some(g) = gate
+            && nis > g
+        {
+            return Ok(Innovation { nu, s, nis, accepted: false });
+        }
+        // K = P Cᵀ S⁻¹ = (S⁻¹ C P)ᵀ since P and S are symmetric.
+        let k: SMatrix<f64, N, M> = chol.solve(&cp).transpose();
+        let ikc = SMatrix::<f64, N, N>::identity() - k * c;
+        let p = ikc * self.p * ikc.transpose() + k * r * k.transpose();
+        let p = (p + p.transpose()) * 0.5;
+        let x = self.x + k * nu;
+        if !(x.iter().all(|v| v.is_finite()) && p.iter().all(|v| v.is_finite())) {
+            return Err(EstimationError::SingularInnovation);
+        }
+        self.x = x;
+        self.p = p;
+        Ok(Innovation { nu, s, nis, accepted: true })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix1, Matrix2, Vector1, Vector2};
+
+    fn filter() -> KalmanFilter<2, 1> {
+        KalmanFilter::new(Vector2::new(0.0, 1.0), Matrix2::new(2.0, 0.3, 0.3, 1.0)).unwrap()
+    }
+
+    /// The Joseph update equals the textbook `P − K S Kᵀ` for the optimal gain.
+    #[test]
+    fn joseph_equals_standard_form_at_optimal_gain() {
+        let mut f = filter();
+        let p0 = *f.covariance();
+        let c = SMatrix::<f64, 1, 2>::new(1.0, 0.0);
+        let r = Matrix1::new(0.5);
+        let inn = f.update(&Vector1::new(1.2), &c, &r, None).unwrap();
+        let s = c * p0 * c.transpose() + r;
+        let k = p0 * c.transpose() / s[(0, 0)];
+        let p_std = p0 - k * s * k.transpose();
+        assert!((f.covariance() - p_std).norm() < 1e-12);
+        assert!((inn.nis - 1.2 * 1.2 / s[(0, 0)]).abs() < 1e-12);
+        assert!((f.state() - (Vector2::new(0.0, 1.0) + k * 1.2)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn bad_inputs_leave_the_filter_unchanged() {
+        let mut f = filter();
+        let before = f.clone();
+        let c = SMatrix::<f64, 1, 2>::new(1.0, 0.0);
+        assert!(matches!(
+            f.update(&Vector1::new(f64::NAN), &c, &Matrix1::new(1.0), None),
+            Err(EstimationError::NonFinite { .. })
+        ));
+        assert!(matches!(
+            f.update(&Vector1::new(1.0), &c, &Matrix1::new(-1.0), None),
+            Err(EstimationError::NotPositiveDefinite { .. })
+        ));
+        let d = Discrete {
+            ad: Matrix2::identity(),
+            bd: SMatrix::<f64, 2, 1>::new(0.0, f64::INFINITY),
+            qd: Matrix2::zeros(),
+        };
+        match f.predict_trusted(&d, &Vector1::new(1.0)) {
+            Err(EstimationError::NonFinite { what, .. }) => assert_eq!(what, "B_d(2,1)"),
+            other => panic!("expected NonFinite, got {other:?}"),
+        }
+        let bad_q = Discrete { ad: Matrix2::identity(), bd: SMatrix::<f64, 2, 1>::zeros(), qd: -Matrix2::identity() };
+        assert!(f.predict(&bad_q, &Vector1::new(0.0)).is_err());
+        assert_eq!(f, before);
+        assert!(KalmanFilter::<2, 1>::new(Vector2::zeros(), Matrix2::new(1.0, 2.0, 2.0, 1.0)).is_err());
+    }
+
+    #[test]
+    fn gate_rejects_and_keeps_state() {
+        let mut f = filter();
+        let before = f.clone();
+        let c = SMatrix::<f64, 1, 2>::new(1.0, 0.0);
+        let inn = f.update(&Vector1::new(100.0), &c, &Matrix1::new(1.0), Some(10.0)).unwrap();
+        assert!(!inn.accepted && inn.nis > 10.0);
+        assert_eq!(f, before);
+    }
+}
