@@ -1,1 +1,496 @@
-//! INS aided by GNSS on a manoeuvring vehicle, with GNSS outage and outliers, and the heading observer (being built).
+//! INS aided by GNSS on a manoeuvring vehicle (Problem 1), with an optional
+//! GNSS outage and outlier, and the heading observer running alongside.
+//!
+//! One seeded run: a smooth truth trajectory with yaw motion (body velocity
+//! `vᵇ = [u(t), v(t), 0]`, yaw rate `r(t)`, position integrated from eq. (1) by
+//! RK4), the sensors of keel-estimation (IMU eq. (5)–(6), compass eq. (4), GNSS
+//! eq. (3) every `gnss_every` steps, gyro eq. (13)), the [`InsGnss`] filter and
+//! the [`HeadingObserver`], advanced by [`Runner`] and recorded by [`Recorder`].
+//! The loop at step `k` (time `t_k = k h`): sample the sensors at `t_k`, apply
+//! the GNSS update if a fix exists, record the posterior, then predict to `t_{k+1}`.
+//!
+//! Deliberate model breaks for 1b (all zero by default): a constant roll/pitch
+//! of the IMU, a compass bias and a GNSS antenna lever arm.
+
+use crate::{Recorder, Runner, SimError};
+use keel_estimation::body::{body_acceleration, body_velocity, yaw_rate_cross};
+use keel_estimation::ins::{Mat9, Vec9, ins_input};
+use keel_estimation::sensors::{Accelerometer, Compass, Gnss, Gyro};
+use keel_estimation::{EstimationError, HeadingObserver, InsGnss, InsGnssConfig};
+use keel_math::integrate::rk4_step;
+use keel_math::rotation::{rzyx, yaw3};
+use keel_math::ssa;
+use nalgebra::{Cholesky, Vector3};
+use rand::{SeedableRng, rngs::StdRng};
+use rand_distr::{Distribution, StandardNormal};
+use serde::Deserialize;
+
+/// Which heading the filter uses in `R(ψ)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum HeadingSource {
+    /// The compass reading (eq. (4)), as the guide's loop does.
+    #[default]
+    Compass,
+    /// The observer's ψ̂ (eq. (14)).
+    Observer,
+    /// The true heading (an idealization, for 1b).
+    Truth,
+}
+
+/// A GNSS outlier: at `time` (s) the fix is displaced by `offset` (m, NED).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Outlier {
+    /// When (s); the first GNSS epoch at or after it is hit.
+    pub time: f64,
+    /// Displacement (m, NED).
+    pub offset: [f64; 3],
+}
+
+/// The INS/GNSS scenario. `Default` is the exam's setting: 100 Hz IMU and
+/// compass, 1 Hz GNSS, 300 s; every field can be set from TOML.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct InsScenario {
+    /// Random seed of the run.
+    pub seed: u64,
+    /// Simulated duration (s).
+    pub duration: f64,
+    /// GNSS every this many IMU steps (100 → 1 Hz at h = 0.01 s).
+    pub gnss_every: usize,
+    /// GNSS outage `[start, end)` (s): no fixes in between.
+    pub outage: Option<[f64; 2]>,
+    /// One GNSS outlier.
+    pub outlier: Option<Outlier>,
+    /// The filter (and the simulated IMU/GNSS share its noise parameters, so the model is matched).
+    pub filter: InsGnssConfig,
+    /// Initial position σ of the filter (m), also the spread of the true initial error.
+    pub initial_position_sigma: f64,
+    /// Initial velocity σ (m/s), likewise.
+    pub initial_velocity_sigma: f64,
+    /// Compass noise σ (rad).
+    pub compass_sigma: f64,
+    /// Compass bias (rad), 0 in eq. (4).
+    pub compass_bias: f64,
+    /// Gyro constant bias (rad/s), eq. (13).
+    pub gyro_bias: f64,
+    /// Gyro white-noise σ per sample (rad/s).
+    pub gyro_sigma: f64,
+    /// Observer gains `[K1, K2]` (1/s, 1/s²).
+    pub observer_gains: [f64; 2],
+    /// Initial observer heading error ψ − ψ̂(0) (rad); the bias estimate starts at 0.
+    pub observer_initial_error: f64,
+    /// Heading used by the filter in `R(ψ)`.
+    pub heading_source: HeadingSource,
+    /// Mean surge speed (m/s).
+    pub speed: f64,
+    /// Surge oscillation amplitude (m/s), period 40 s.
+    pub surge_amplitude: f64,
+    /// Sway oscillation amplitude (m/s), period 25 s.
+    pub sway_amplitude: f64,
+    /// Yaw-rate amplitude (rad/s), period `yaw_period`.
+    pub yaw_rate_amplitude: f64,
+    /// Yaw-rate period (s).
+    pub yaw_period: f64,
+    /// IMU roll (rad), constant; 0 in eq. (1)–(5).
+    pub roll: f64,
+    /// IMU pitch (rad), constant; 0 in eq. (1)–(5).
+    pub pitch: f64,
+    /// GNSS antenna position in the body frame (m); 0 in eq. (3).
+    pub gnss_lever_arm: [f64; 3],
+}
+
+impl Default for InsScenario {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            duration: 300.0,
+            gnss_every: 100,
+            outage: None,
+            outlier: None,
+            filter: InsGnssConfig::default(),
+            initial_position_sigma: 2.0,
+            initial_velocity_sigma: 0.5,
+            compass_sigma: 0.5_f64.to_radians(),
+            compass_bias: 0.0,
+            gyro_bias: 0.01,
+            gyro_sigma: 1e-3,
+            observer_gains: [1.0, 0.16],
+            observer_initial_error: 0.0,
+            heading_source: HeadingSource::Compass,
+            speed: 5.0,
+            surge_amplitude: 1.0,
+            sway_amplitude: 0.3,
+            yaw_rate_amplitude: 0.08,
+            yaw_period: 60.0,
+            roll: 0.0,
+            pitch: 0.0,
+            gnss_lever_arm: [0.0; 3],
+        }
+    }
+}
+
+/// Errors of a scenario run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InsScenarioError {
+    /// The runner or recorder refused.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// A filter, observer or sensor refused its parameters or an input.
+    #[error(transparent)]
+    Estimation(#[from] EstimationError),
+    /// A scenario parameter is unusable.
+    #[error("scenario parameter {0}")]
+    Invalid(String),
+}
+
+/// The smooth truth trajectory: body velocity and yaw rate as sums of sinusoids
+/// with exact derivatives; heading in closed form.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Trajectory {
+    speed: f64,
+    surge_amplitude: f64,
+    sway_amplitude: f64,
+    yaw_rate_amplitude: f64,
+    yaw_period: f64,
+    psi0: f64,
+}
+
+const W_SURGE: f64 = 2.0 * std::f64::consts::PI / 40.0;
+const W_SWAY: f64 = 2.0 * std::f64::consts::PI / 25.0;
+
+impl Trajectory {
+    /// The trajectory of a scenario, with initial heading `psi0` (rad).
+    pub fn of(s: &InsScenario, psi0: f64) -> Self {
+        Self {
+            speed: s.speed,
+            surge_amplitude: s.surge_amplitude,
+            sway_amplitude: s.sway_amplitude,
+            yaw_rate_amplitude: s.yaw_rate_amplitude,
+            yaw_period: s.yaw_period,
+            psi0,
+        }
+    }
+
+    fn wr(&self) -> f64 {
+        2.0 * std::f64::consts::PI / self.yaw_period
+    }
+
+    /// Heading ψ(t) (rad, unwrapped).
+    pub fn heading(&self, t: f64) -> f64 {
+        self.psi0 + self.yaw_rate_amplitude / self.wr() * (1.0 - (self.wr() * t).cos())
+    }
+
+    /// Yaw rate r(t) (rad/s).
+    pub fn yaw_rate(&self, t: f64) -> f64 {
+        self.yaw_rate_amplitude * (self.wr() * t).sin()
+    }
+
+    /// Body velocity vᵇ(t) (m/s).
+    pub fn body_velocity(&self, t: f64) -> Vector3<f64> {
+        Vector3::new(
+            self.speed + self.surge_amplitude * (W_SURGE * t).sin(),
+            self.sway_amplitude * (W_SWAY * t).sin(),
+            0.0,
+        )
+    }
+
+    /// Body acceleration v̇ᵇ(t) (m/s²).
+    pub fn body_acceleration(&self, t: f64) -> Vector3<f64> {
+        Vector3::new(
+            self.surge_amplitude * W_SURGE * (W_SURGE * t).cos(),
+            self.sway_amplitude * W_SWAY * (W_SWAY * t).cos(),
+            0.0,
+        )
+    }
+
+    /// NED velocity vⁿ = R(ψ)vᵇ (eq. (24)).
+    pub fn ned_velocity(&self, t: f64) -> Vector3<f64> {
+        yaw3(self.heading(t)) * self.body_velocity(t)
+    }
+
+    /// NED acceleration v̇ⁿ = R(ψ)(v̇ᵇ + S(r)vᵇ) (eq. (22)).
+    pub fn ned_acceleration(&self, t: f64) -> Vector3<f64> {
+        let vb = self.body_velocity(t);
+        yaw3(self.heading(t)) * (self.body_acceleration(t) + yaw_rate_cross(self.yaw_rate(t), &vb))
+    }
+
+    /// One RK4 step of the position kinematics ṗⁿ = R(ψ)vᵇ (eq. (1)) from `t` over `h`.
+    pub fn step_position(&self, p: &Vector3<f64>, t: f64, h: f64) -> Vector3<f64> {
+        rk4_step(|tau, _p: &Vector3<f64>| self.ned_velocity(tau), t, p, h)
+    }
+}
+
+/// What happened at one GNSS epoch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Epoch {
+    /// Time (s).
+    pub t: f64,
+    /// Normalized innovation squared (χ²(3) if consistent).
+    pub nis: f64,
+    /// Whether the gate let the fix in.
+    pub accepted: bool,
+    /// NEES of the 9-state after the update (χ²(9) if consistent).
+    pub nees: f64,
+    /// NEES of the position states only (χ²(3)).
+    pub nees_position: f64,
+}
+
+/// The result of one run: the recording (one row per step; see
+/// [`InsScenario::signals`]) and the GNSS epochs.
+#[derive(Debug, Clone)]
+pub struct InsRun {
+    /// All signals at every step.
+    pub recorder: Recorder,
+    /// One entry per GNSS fix offered to the filter.
+    pub epochs: Vec<Epoch>,
+    /// The filter at the end of the run.
+    pub filter: InsGnss,
+    /// The observer at the end of the run.
+    pub observer: HeadingObserver,
+}
+
+impl InsRun {
+    /// A recorded signal (empty if the name is unknown).
+    pub fn signal(&self, name: &str) -> &[f64] {
+        self.recorder.column(name).unwrap_or(&[])
+    }
+}
+
+fn nees(e: &Vec9, p: &Mat9) -> f64 {
+    Cholesky::new(*p).map_or(f64::NAN, |c| e.dot(&c.solve(e)))
+}
+
+impl InsScenario {
+    /// The recorded signals `(name, unit)`: truth, estimates, 1σ, sensors
+    /// (`gnss_*` and `nis` are NaN at steps without a fix offered).
+    pub fn signals() -> Vec<(&'static str, &'static str)> {
+        vec![
+            ("t", "s"),
+            ("p_n", "m"),
+            ("p_e", "m"),
+            ("p_d", "m"),
+            ("phat_n", "m"),
+            ("phat_e", "m"),
+            ("phat_d", "m"),
+            ("v_n", "m/s"),
+            ("v_e", "m/s"),
+            ("v_d", "m/s"),
+            ("vhat_n", "m/s"),
+            ("vhat_e", "m/s"),
+            ("vhat_d", "m/s"),
+            ("b_x", "m/s2"),
+            ("b_y", "m/s2"),
+            ("b_z", "m/s2"),
+            ("bhat_x", "m/s2"),
+            ("bhat_y", "m/s2"),
+            ("bhat_z", "m/s2"),
+            ("sd_p_n", "m"),
+            ("sd_p_e", "m"),
+            ("sd_p_d", "m"),
+            ("pos_err", "m"),
+            ("psi", "rad"),
+            ("psi_c", "rad"),
+            ("psi_hat", "rad"),
+            ("bgyro_hat", "rad/s"),
+            ("lyapunov", "-"),
+            ("r", "rad/s"),
+            ("r_gyro", "rad/s"),
+            ("vb_x", "m/s"),
+            ("vb_y", "m/s"),
+            ("vbhat_x", "m/s"),
+            ("vbhat_y", "m/s"),
+            ("vbdot_x", "m/s2"),
+            ("vbdot_y", "m/s2"),
+            ("vbdothat_x", "m/s2"),
+            ("vbdothat_y", "m/s2"),
+            ("a_imu_x", "m/s2"),
+            ("a_imu_y", "m/s2"),
+            ("a_imu_z", "m/s2"),
+            ("gnss_n", "m"),
+            ("gnss_e", "m"),
+            ("gnss_d", "m"),
+            ("nis", "-"),
+        ]
+    }
+
+    /// Runs the scenario once (deterministic for a given seed).
+    ///
+    /// # Errors
+    /// [`InsScenarioError`] if a parameter is refused by the runner, a sensor,
+    /// the filter or the observer, or if the filter refuses an input mid-run.
+    pub fn run(&self) -> Result<InsRun, InsScenarioError> {
+        if self.gnss_every == 0 {
+            return Err(InsScenarioError::Invalid("gnss_every must be >= 1".into()));
+        }
+        let fc = &self.filter;
+        let h = fc.h;
+        let runner = Runner::new(h, self.duration)?;
+        let mut rng = StdRng::seed_from_u64(self.seed);
+        let mut n01 = || -> f64 { StandardNormal.sample(&mut rng) };
+
+        // Truth initial state; the filter starts at an error drawn from its P0.
+        let psi0 = ssa(std::f64::consts::PI * (2.0 * n01()).tanh());
+        let traj = Trajectory::of(self, psi0);
+        let sd_b = Accelerometer::stationary_bias_sd(fc.t_b, fc.bias_noise_density);
+        let b0 = Vector3::new(n01(), n01(), n01()) * sd_b;
+        let (sp, sv) = (self.initial_position_sigma, self.initial_velocity_sigma);
+        let mut p0 = Mat9::zeros();
+        for i in 0..3 {
+            p0[(i, i)] = sp * sp;
+            p0[(3 + i, 3 + i)] = sv * sv;
+            p0[(6 + i, 6 + i)] = (sd_b * sd_b).max(1e-12);
+        }
+        let x_true0 = {
+            let v = traj.ned_velocity(0.0);
+            Vec9::from_column_slice(&[0.0, 0.0, 0.0, v[0], v[1], v[2], b0[0], b0[1], b0[2]])
+        };
+        let err0 = Vec9::from_fn(|i, _| n01() * p0[(i, i)].sqrt());
+        let mut ins = InsGnss::new(fc.clone(), x_true0 + err0, p0)?;
+        let mut obs = HeadingObserver::new(
+            self.observer_gains[0],
+            self.observer_gains[1],
+            h,
+            psi0 - self.observer_initial_error,
+            0.0,
+        )?;
+        let mut acc = Accelerometer::new(h, fc.accel_noise_density, fc.t_b, fc.bias_noise_density, b0)?;
+        let gnss = Gnss::new(fc.gnss_sigma)?;
+        let compass = Compass::new(self.compass_sigma, self.compass_bias)?;
+        let gyro = Gyro::new(self.gyro_bias, self.gyro_sigma)?;
+        let lever = Vector3::from_column_slice(&self.gnss_lever_arm);
+        let g_n = Vector3::new(0.0, 0.0, fc.g);
+        let outlier_step = self.outlier.map(|o| (o.time / h).ceil().max(0.0) as usize);
+        let outlier_epoch = outlier_step.map(|k| k.div_ceil(self.gnss_every) * self.gnss_every);
+
+        let mut rec = Recorder::new(&Self::signals());
+        let mut epochs = Vec::with_capacity(runner.steps() / self.gnss_every + 1);
+        let mut failure: Option<InsScenarioError> = None;
+        let mut p_true = Vector3::zeros();
+        let mut row = Vec::with_capacity(Self::signals().len());
+
+        runner.run((), |k, t, _| {
+            if failure.is_some() {
+                return;
+            }
+            let mut attempt = || -> Result<(), InsScenarioError> {
+                let psi = traj.heading(t);
+                let r = traj.yaw_rate(t);
+                let v_n = traj.ned_velocity(t);
+                let vb = traj.body_velocity(t);
+                let vbdot = traj.body_acceleration(t);
+                // Specific force of eq. (5), with an optional roll/pitch of the IMU.
+                let rot = rzyx(self.roll, self.pitch, psi);
+                let f_b = rot.transpose() * (traj.ned_acceleration(t) - g_n);
+                let bias_true = acc.bias();
+                let a_imu = acc.sample(&mut rng, &f_b);
+                let psi_c = compass.sample(&mut rng, psi);
+                let r_gyro = gyro.sample(&mut rng, r);
+                let in_outage = self.outage.is_some_and(|[a, b]| t >= a && t < b);
+                let fix = if k % self.gnss_every == 0 && !in_outage {
+                    let mut y = gnss.sample(&mut rng, &(p_true + yaw3(psi) * lever));
+                    if Some(k) == outlier_epoch {
+                        y += Vector3::from_column_slice(&self.outlier.map_or([0.0; 3], |o| o.offset));
+                    }
+                    Some(y)
+                } else {
+                    None
+                };
+                let x_true = Vec9::from_column_slice(&[
+                    p_true[0],
+                    p_true[1],
+                    p_true[2],
+                    v_n[0],
+                    v_n[1],
+                    v_n[2],
+                    bias_true[0],
+                    bias_true[1],
+                    bias_true[2],
+                ]);
+                let mut nis = f64::NAN;
+                if let Some(y) = fix {
+                    let inn = ins.update_gnss(&y)?;
+                    nis = inn.nis;
+                    let e = x_true - ins.state();
+                    let pp = ins.covariance().fixed_view::<3, 3>(0, 0).into_owned();
+                    let ep = e.fixed_rows::<3>(0).into_owned();
+                    let nees_p = Cholesky::new(pp).map_or(f64::NAN, |c| ep.dot(&c.solve(&ep)));
+                    epochs.push(Epoch {
+                        t,
+                        nis,
+                        accepted: inn.accepted,
+                        nees: nees(&e, ins.covariance()),
+                        nees_position: nees_p,
+                    });
+                }
+                // Body velocity and acceleration, eq. (28) and (32), from estimates and measurements.
+                let vb_hat = body_velocity(psi_c, &ins.velocity());
+                let u = ins_input(&a_imu, psi_c, fc.g);
+                let vbdot_hat = body_acceleration(&u, &ins.bias(), obs.rate(r_gyro), &vb_hat);
+                let x = ins.state();
+                let pcov = ins.covariance();
+                let gn = fix.unwrap_or(Vector3::repeat(f64::NAN));
+                row.clear();
+                row.extend_from_slice(&[t, p_true[0], p_true[1], p_true[2], x[0], x[1], x[2]]);
+                row.extend_from_slice(&[v_n[0], v_n[1], v_n[2], x[3], x[4], x[5]]);
+                row.extend_from_slice(&[bias_true[0], bias_true[1], bias_true[2], x[6], x[7], x[8]]);
+                row.extend_from_slice(&[pcov[(0, 0)].sqrt(), pcov[(1, 1)].sqrt(), pcov[(2, 2)].sqrt()]);
+                row.push((p_true - ins.position()).norm());
+                row.extend_from_slice(&[ssa(psi), psi_c, obs.heading(), obs.bias(), obs.lyapunov(psi, self.gyro_bias)]);
+                row.extend_from_slice(&[r, r_gyro, vb[0], vb[1], vb_hat[0], vb_hat[1]]);
+                row.extend_from_slice(&[vbdot[0], vbdot[1], vbdot_hat[0], vbdot_hat[1]]);
+                row.extend_from_slice(&[a_imu[0], a_imu[1], a_imu[2], gn[0], gn[1], gn[2], nis]);
+                rec.push(&row)?;
+
+                // Predict to t + h.
+                let psi_f = match self.heading_source {
+                    HeadingSource::Compass => psi_c,
+                    HeadingSource::Observer => obs.heading(),
+                    HeadingSource::Truth => psi,
+                };
+                ins.predict(&a_imu, psi_f)?;
+                obs.step(r_gyro, psi_c)?;
+                p_true = traj.step_position(&p_true, t, h);
+                Ok(())
+            };
+            if let Err(e) = attempt() {
+                failure = Some(e);
+            }
+        });
+        if let Some(e) = failure {
+            return Err(e);
+        }
+        Ok(InsRun { recorder: rec, epochs, filter: ins, observer: obs })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The analytic NED acceleration equals the central difference of the NED velocity.
+    #[test]
+    fn trajectory_derivatives_are_consistent() {
+        let s = InsScenario::default();
+        let tr = Trajectory::of(&s, 0.4);
+        for t in [0.0, 7.3, 55.0] {
+            let d = 1e-5;
+            let fd = (tr.ned_velocity(t + d) - tr.ned_velocity(t - d)) / (2.0 * d);
+            assert!((fd - tr.ned_acceleration(t)).norm() < 1e-8);
+            assert!(((tr.heading(t + d) - tr.heading(t - d)) / (2.0 * d) - tr.yaw_rate(t)).abs() < 1e-8);
+        }
+    }
+
+    #[test]
+    fn same_seed_same_run_and_bad_config_errors() {
+        let s = InsScenario { duration: 5.0, ..InsScenario::default() };
+        let a = s.run().unwrap();
+        let b = s.run().unwrap();
+        assert_eq!(a.signal("phat_n"), b.signal("phat_n"));
+        assert_eq!(a.recorder.len(), 500);
+        assert_eq!(a.epochs.len(), 5);
+        assert!(InsScenario { gnss_every: 0, ..s.clone() }.run().is_err());
+        assert!(InsScenario { observer_gains: [1.0, -0.1], ..s.clone() }.run().is_err());
+    }
+}
