@@ -363,9 +363,8 @@ pub(super) fn check_1c() -> CheckResult {
         let mut x = Vec9::from_column_slice(&[0.0, 0.0, 0.0, v0[0], v0[1], v0[2], b_start[0], b_start[1], b_start[2]]);
         let mut p_true = Vector3::zeros();
         let (mut ep, mut ev, mut eb) = (0.0_f64, 0.0_f64, 0.0_f64);
-        for k in 0..steps {
+        for (k, &w) in ws.iter().enumerate() {
             let t = k as f64 * h;
-            let w = ws[k];
             let f = |tau: f64, x: &Vec9| {
                 let m = ltv_model(traj.heading(tau), t_b);
                 let mut a = m.a;
