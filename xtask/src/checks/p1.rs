@@ -440,7 +440,14 @@ fn consistency(per_run: &[Vec<f64>], dof: f64) -> Res<Consistency> {
     let k = per_run.iter().map(Vec::len).min().unwrap_or(0);
     let nf = n as f64;
     let (lo, hi) = (chi2_quantile(0.025, dof * nf)? / nf, chi2_quantile(0.975, dof * nf)? / nf);
-    let avgs: Vec<f64> = (0..k).map(|j| per_run.iter().map(|r| r[j]).sum::<f64>() / nf).collect();
+    // Epochs where a filter's covariance is not positive definite (NaN) are left out of the average.
+    let avgs: Vec<f64> = (0..k)
+        .filter_map(|j| {
+            let v: Vec<f64> = per_run.iter().map(|r| r[j]).filter(|x| x.is_finite()).collect();
+            (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+        })
+        .collect();
+    let k = avgs.len();
     let mean = avgs.iter().sum::<f64>() / k.max(1) as f64;
     let inside = avgs.iter().filter(|a| (lo..=hi).contains(*a)).count() as f64 / k.max(1) as f64;
     Ok(Consistency { mean, lo, hi, inside })
@@ -599,6 +606,17 @@ pub(super) fn check_1d() -> CheckResult {
         t - t.floor() == 0.0
     });
     let float_hits = float_hits.count();
+    // The same test with time accumulated as t += h (a common way to write the loop).
+    let float_hits_acc = {
+        let (mut t, mut hits) = (0.0_f64, 0usize);
+        for _ in 0..12_000 {
+            if t - t.floor() == 0.0 {
+                hits += 1;
+            }
+            t += 0.01;
+        }
+        hits
+    };
     let (g0, g1) = (&guide[0], &guide[1]);
     let guide_inconsistent = !(g1.0.lo..=g1.0.hi).contains(&g1.0.mean);
     let ok = keel_ok && guide_inconsistent;
@@ -611,18 +629,22 @@ pub(super) fn check_1d() -> CheckResult {
              x_prd fails at C*x_prd, Tb and N undefined); repaired only that far it runs but is not a consistent filter. \
              (1) `R` is both the GNSS covariance and the rotation matrix: from step 2 the update uses R(ψ) as noise \
              covariance (non-symmetric; its symmetric part diag(cosψ, cosψ, 1) is indefinite for |ψ| > 90°): P loses \
-             symmetry by up to {:.1e} (relative) and was not positive definite at {} of the evaluated epochs; NEES \
-             {:.1} and NIS {:.2}. (2) With R separated, Q = I applied per step with no h is a bias random walk of \
+             symmetry by up to {:.1e} (relative) and was not positive definite at {} of {} evaluated epochs; on the rest mean \
+             NEES {:.1} (from the symmetric part of a non-symmetric P, so no evidence of consistency) and NIS {:.2} \
+             against a band of [{:.2}, {:.2}]. (2) With R separated, Q = I applied per step with no h is a bias random walk of \
              100 (m/s²)²/s and there is no accelerometer white noise: mean NEES {:.2} (95 % band [{:.2}, {:.2}]), \
              NIS {:.2} (band [{:.2}, {:.2}]) — grossly pessimistic, horizontal RMS {:.2} m. The float test \
              mod(t,1)==0 catches {float_hits} of the {fixes_offered:.0} fixes in 120 s (exact here because k·0.01 \
-             rounds to integers; use integer step counts anyway). Keel's filter (Q from the noise densities, \
+             rounds to integers, but with t accumulated as t += h it catches {float_hits_acc}: use integer step counts). Keel's filter (Q from the noise densities, \
              Q_d = h E Q Eᵀ with the accelerometer noise, R = σ²I), {n} seeded runs: mean NEES {:.2} in [{:.2}, {:.2}] \
              ({:.0} % of epochs inside), NIS {:.2} in [{:.2}, {:.2}] ({:.0} %), horizontal RMS {keel_rms:.2} m",
             g0.5,
             g0.4,
+            n_guide * 100,
             g0.0.mean,
             g0.1.mean,
+            g0.1.lo,
+            g0.1.hi,
             g1.0.mean,
             g1.0.lo,
             g1.0.hi,
@@ -658,7 +680,8 @@ pub(super) fn check_1d() -> CheckResult {
     .with("guide_rsep_mean_nees", g1.0.mean)
     .with("guide_rsep_mean_nis", g1.1.mean)
     .with("guide_rsep_pos_rms_m", g1.2)
-    .with("float_mod_hits", float_hits as f64))
+    .with("float_mod_hits", float_hits as f64)
+    .with("float_mod_hits_accumulated_t", float_hits_acc as f64))
 }
 
 /// 1e: the observer from a large initial error; rate against the eigenvalues;
