@@ -219,6 +219,26 @@ mod tests {
         assert!(KalmanFilter::<2, 1>::new(Vector2::zeros(), Matrix2::new(1.0, 2.0, 2.0, 1.0)).is_err());
     }
 
+    proptest::proptest! {
+        /// For any SPD P and R and any measurement, the Joseph update leaves P
+        /// symmetric positive definite and no larger than before (P⁺ ≤ P⁻ on the diagonal).
+        #[test]
+        fn joseph_keeps_p_symmetric_pd(l in proptest::collection::vec(-2.0..2.0_f64, 9), r in 1e-3..10.0_f64,
+                                       y in -100.0..100.0_f64) {
+            let lm = nalgebra::Matrix3::from_column_slice(&l);
+            let p0 = lm * lm.transpose() + nalgebra::Matrix3::identity() * 1e-2;
+            let mut f = KalmanFilter::<3, 1>::new(nalgebra::Vector3::zeros(), p0).unwrap();
+            let c = SMatrix::<f64, 1, 3>::new(1.0, 0.5, -0.2);
+            f.update(&Vector1::new(y), &c, &Matrix1::new(r), None).unwrap();
+            let p = f.covariance();
+            proptest::prop_assert_eq!(*p, p.transpose());
+            proptest::prop_assert!(p.cholesky().is_some());
+            for i in 0..3 {
+                proptest::prop_assert!(p[(i, i)] <= p0[(i, i)] * (1.0 + 1e-12));
+            }
+        }
+    }
+
     #[test]
     fn gate_rejects_and_keeps_state() {
         let mut f = filter();

@@ -482,6 +482,20 @@ mod tests {
         }
     }
 
+    /// Every field has a default, so a partial TOML document configures a run.
+    #[test]
+    fn loads_from_partial_toml() {
+        let s: InsScenario = toml::from_str(
+            "seed = 3\nduration = 2.0\noutage = [0.5, 1.5]\nheading_source = \"observer\"\n[filter]\ndiscretization = \"exact\"\n",
+        )
+        .unwrap();
+        assert_eq!(s.seed, 3);
+        assert_eq!(s.gnss_every, 100);
+        assert_eq!(s.filter.discretization, keel_estimation::Discretization::Exact);
+        assert_eq!(s.run().unwrap().epochs.len(), 1);
+        assert!(toml::from_str::<InsScenario>("sede = 3").is_err());
+    }
+
     #[test]
     fn same_seed_same_run_and_bad_config_errors() {
         let s = InsScenario { duration: 5.0, ..InsScenario::default() };
