@@ -12,6 +12,7 @@
 //! Exam knowledge — which question, what the guide claims — lives here and in
 //! `checks/`, never in the library crates.
 
+mod adapters;
 mod bench;
 mod checks;
 // The scenario-facing API (config parsing, figures, progress, outputs) is used

@@ -131,7 +131,7 @@ impl Scenario for NotBuilt {
 /// `NotBuilt` entry with the adapter (`&Dp`).
 static SCENARIOS: [&dyn Scenario; 3] = [
     &NotBuilt { name: "dp", about: "DP station keeping of the rig in a current with four azimuth thrusters" },
-    &NotBuilt { name: "ins", about: "INS aided by GNSS with a GNSS outage and an outlier; heading observer" },
+    &crate::adapters::Ins,
     &NotBuilt { name: "tracking", about: "the ship tracks the underwater vehicle by constant-bearing guidance" },
 ];
 
