@@ -3,6 +3,7 @@
 //! eq. (34) says — heave, roll and pitch held by G, surge, sway and yaw
 //! velocities by D.
 
+#![allow(clippy::unwrap_used)] // test helpers outside #[test] functions
 use keel_math::integrate::rk4_step;
 use keel_models::rig::Rig;
 use nalgebra::{Matrix6, SVector, Vector3, Vector6};
