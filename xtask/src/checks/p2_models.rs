@@ -508,3 +508,18 @@ fn check_2c() -> CheckResult {
     .with("control_wrong_rows_printed_digits", control_wrong_rows)
     .with("control_flipped_sign_printed_digits", control_flipped))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The three checks decide (none fails or stays pending), and the helpers round as the guide prints.
+    #[test]
+    fn verdicts_are_decided() {
+        assert_eq!(sig(109.99, 2), 110.0);
+        assert_eq!(sig(0.35355, 3), 0.354);
+        assert_eq!(check_2a().unwrap().verdict, Verdict::Erratum);
+        assert_eq!(check_2b().unwrap().verdict, Verdict::Agrees);
+        assert_eq!(check_2c().unwrap().verdict, Verdict::Agrees);
+    }
+}
