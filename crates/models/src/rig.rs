@@ -12,7 +12,7 @@
 
 use crate::current::{body_current_rate, relative_velocity};
 use crate::error::{ModelError, ensure_finite_vector};
-use keel_math::rotation::{rzyx, tzyx};
+use keel_math::rotation::{GIMBAL_MARGIN, rzyx, tzyx};
 use keel_math::validate::{ensure_finite, ensure_positive_definite, ensure_positive_semidefinite, ensure_symmetric};
 use nalgebra::{Matrix3, Matrix6, SVector, Vector3, Vector6};
 use serde::Deserialize;
@@ -289,12 +289,22 @@ impl Rig {
         tau: &Vector6<f64>,
         current_n: &Vector3<f64>,
     ) -> Result<(Vector6<f64>, Vector6<f64>), ModelError> {
-        let t = tzyx(eta[3], eta[4])?;
         let r = rzyx(eta[3], eta[4], eta[5]);
+        // Θ̇ = T(Θ) ω, with T's trigonometry read off R's last row
+        // (−sin θ, cos θ sin φ, cos θ cos φ) instead of evaluated again: the
+        // hot path pays for three sin/cos pairs, not six. keel-math's `tzyx`
+        // refuses gimbal lock (and non-finite angles) with its own error.
+        let (sth, cth_sphi, cth_cphi) = (-r[(2, 0)], r[(2, 1)], r[(2, 2)]);
+        let cth = cth_sphi.hypot(cth_cphi);
+        if !(cth >= GIMBAL_MARGIN.sin()) {
+            tzyx(eta[3], eta[4])?;
+        }
         let v = nu.fixed_rows::<3>(0);
         let w = Vector3::new(nu[3], nu[4], nu[5]);
         let lin = r * v;
-        let ang = t * w;
+        // (sin φ q + cos φ r) / cos θ and cos φ q − sin φ r.
+        let a = (cth_sphi * w[1] + cth_cphi * w[2]) / (cth * cth);
+        let ang = Vector3::new(w[0] + a * sth, (cth_cphi * w[1] - cth_sphi * w[2]) / cth, a);
         let eta_dot = Vector6::new(lin[0], lin[1], lin[2], ang[0], ang[1], ang[2]);
 
         let vc_b = r.tr_mul(current_n);
