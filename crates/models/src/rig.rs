@@ -296,7 +296,7 @@ impl Rig {
         // refuses gimbal lock (and non-finite angles) with its own error.
         let (sth, cth_sphi, cth_cphi) = (-r[(2, 0)], r[(2, 1)], r[(2, 2)]);
         let cth = cth_sphi.hypot(cth_cphi);
-        if !(cth >= GIMBAL_MARGIN.sin()) {
+        if cth.is_nan() || cth < GIMBAL_MARGIN.sin() {
             tzyx(eta[3], eta[4])?;
         }
         let v = nu.fixed_rows::<3>(0);
