@@ -1,0 +1,174 @@
+//! Closed-loop analysis: numerical linearisation of `ẋ = f(x)` about an
+//! equilibrium and the eigenvalues of the Jacobian, so every design can be
+//! held against the poles it promised.
+
+use crate::error::{ControlError, positive};
+use nalgebra::{Complex, Dim, Matrix, RawStorage, SMatrix, SVector};
+
+/// The Jacobian `A = ∂f/∂x` at `x0` by central differences:
+/// `A[:, j] = (f(x0 + δⱼeⱼ) − f(x0 − δⱼeⱼ)) / (2δⱼ)` with
+/// `δⱼ = rel_step · max(|x0ⱼ|, scale[j])`. `scale` gives each state its
+/// typical magnitude (in its own unit), so steps are meaningful for mixed
+/// units; the truncation error is O(δ²).
+///
+/// # Errors
+/// [`ControlError::NotPositive`] for a non-positive `rel_step` or scale;
+/// [`ControlError::NonFinite`] if `f` returns a non-finite value (naming the
+/// Jacobian entry `A(i,j)`, 1-based).
+pub fn jacobian<const N: usize>(
+    mut f: impl FnMut(&SVector<f64, N>) -> SVector<f64, N>,
+    x0: &SVector<f64, N>,
+    scale: &SVector<f64, N>,
+    rel_step: f64,
+) -> Result<SMatrix<f64, N, N>, ControlError> {
+    positive("rel_step", rel_step)?;
+    let mut a = SMatrix::<f64, N, N>::zeros();
+    for j in 0..N {
+        positive(&format!("scale[{j}]"), scale[j])?;
+        let d = rel_step * x0[j].abs().max(scale[j]);
+        let (mut xp, mut xm) = (*x0, *x0);
+        xp[j] += d;
+        xm[j] -= d;
+        let col = (f(&xp) - f(&xm)) / (2.0 * d);
+        for i in 0..N {
+            if !col[i].is_finite() {
+                return Err(ControlError::NonFinite { what: format!("A({},{})", i + 1, j + 1), value: col[i] });
+            }
+            a[(i, j)] = col[i];
+        }
+    }
+    Ok(a)
+}
+
+/// The eigenvalues of a real square matrix (faer's general eigensolver:
+/// Hessenberg reduction and the implicit QR algorithm), sorted by real part,
+/// then imaginary part.
+///
+/// # Errors
+/// [`ControlError::NonFinite`] for a non-finite entry (or a non-square
+/// matrix, reported as its shape), [`ControlError::NoConvergence`] if the
+/// solver fails.
+pub fn eigenvalues<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
+    a: &Matrix<f64, R, C, S>,
+) -> Result<Vec<Complex<f64>>, ControlError> {
+    let n = a.nrows();
+    if a.ncols() != n {
+        return Err(ControlError::NonFinite {
+            what: format!("non-square {}x{} matrix", n, a.ncols()),
+            value: f64::NAN,
+        });
+    }
+    keel_math::validate::ensure_finite(a, "A")?;
+    let m = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
+    let ev = m.eigenvalues().map_err(|_| ControlError::NoConvergence { n })?;
+    let mut out: Vec<Complex<f64>> = ev.into_iter().map(|c| Complex::new(c.re, c.im)).collect();
+    out.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
+    Ok(out)
+}
+
+/// Eigenvalues of the numerically linearised closed loop `ẋ = f(x)` at `x0`:
+/// [`jacobian`] (relative step `1e-6`) followed by [`eigenvalues`].
+///
+/// # Errors
+/// As [`jacobian`] and [`eigenvalues`].
+pub fn closed_loop_poles<const N: usize>(
+    f: impl FnMut(&SVector<f64, N>) -> SVector<f64, N>,
+    x0: &SVector<f64, N>,
+    scale: &SVector<f64, N>,
+) -> Result<Vec<Complex<f64>>, ControlError> {
+    eigenvalues(&jacobian(f, x0, scale, 1e-6)?)
+}
+
+/// The two roots of `s² + 2ζω s + ω² = 0` (rad/s): `−ζω ± ω√(ζ²−1)`.
+pub fn second_order_poles(omega: f64, zeta: f64) -> [Complex<f64>; 2] {
+    let disc = zeta * zeta - 1.0;
+    if disc >= 0.0 {
+        let r = omega * disc.sqrt();
+        [Complex::new(-zeta * omega - r, 0.0), Complex::new(-zeta * omega + r, 0.0)]
+    } else {
+        let i = omega * (-disc).sqrt();
+        [Complex::new(-zeta * omega, -i), Complex::new(-zeta * omega, i)]
+    }
+}
+
+/// Natural frequency ωₙ = |s| (rad/s) and damping ratio ζ = −Re s / |s| of a
+/// pole `s`.
+pub fn omega_zeta(s: Complex<f64>) -> (f64, f64) {
+    let w = s.norm();
+    (w, if w > 0.0 { -s.re / w } else { 1.0 })
+}
+
+/// The worst mismatch between two pole sets of equal size: each pole of
+/// `designed` is paired greedily with the nearest unused pole of `actual`,
+/// and the largest relative distance `|s_a − s_d| / |s_d|` is returned
+/// (`f64::INFINITY` if the sizes differ).
+pub fn pole_mismatch(designed: &[Complex<f64>], actual: &[Complex<f64>]) -> f64 {
+    if designed.len() != actual.len() {
+        return f64::INFINITY;
+    }
+    let mut used = vec![false; actual.len()];
+    let mut worst = 0.0_f64;
+    for d in designed {
+        let mut best: Option<(usize, f64)> = None;
+        for (k, a) in actual.iter().enumerate() {
+            let dist = (a - d).norm();
+            if !used[k] && best.is_none_or(|(_, b)| dist < b) {
+                best = Some((k, dist));
+            }
+        }
+        match best {
+            Some((k, dist)) => {
+                used[k] = true;
+                worst = worst.max(dist / d.norm().max(f64::MIN_POSITIVE));
+            }
+            None => return f64::INFINITY,
+        }
+    }
+    worst
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix3, Vector2, Vector3};
+
+    #[test]
+    fn jacobian_of_a_nonlinear_map() {
+        // f = [x0² x1, sin x1 + x2, exp(x0)], exact Jacobian known.
+        let f = |x: &Vector3<f64>| Vector3::new(x[0] * x[0] * x[1], x[1].sin() + x[2], x[0].exp());
+        let x0 = Vector3::new(0.7, -1.2, 3.0);
+        let a = jacobian(f, &x0, &Vector3::repeat(1.0), 1e-5).unwrap();
+        let exact = Matrix3::new(2.0 * 0.7 * -1.2, 0.49, 0.0, 0.0, (-1.2f64).cos(), 1.0, 0.7f64.exp(), 0.0, 0.0);
+        assert!((a - exact).amax() < 1e-8, "{a}");
+    }
+
+    #[test]
+    fn eigenvalues_of_known_matrices() {
+        // Companion matrix of (s+1)(s+2)(s+3) and a rotation-like block ±2i.
+        let c = Matrix3::new(0.0, 1.0, 0.0, 0.0, 0.0, 1.0, -6.0, -11.0, -6.0);
+        let e = eigenvalues(&c).unwrap();
+        let want = [Complex::new(-3.0, 0.0), Complex::new(-2.0, 0.0), Complex::new(-1.0, 0.0)];
+        assert!(pole_mismatch(&want, &e) < 1e-10, "{e:?}");
+        let r = nalgebra::Matrix2::new(0.0, -2.0, 2.0, 0.0);
+        let e = eigenvalues(&r).unwrap();
+        assert!((e[0].im + 2.0).abs() < 1e-12 && (e[1].im - 2.0).abs() < 1e-12 && e[0].re.abs() < 1e-12);
+        let (w, z) = omega_zeta(Complex::new(-0.6, 0.8));
+        assert!((w - 1.0).abs() < 1e-15 && (z - 0.6).abs() < 1e-15);
+        assert!(pole_mismatch(&want, &e) == f64::INFINITY);
+    }
+
+    #[test]
+    fn bad_inputs_are_typed_errors() {
+        let g = |x: &Vector2<f64>| Vector2::new(x[0].sqrt(), x[1]);
+        match jacobian(g, &Vector2::new(0.0, 1.0), &Vector2::repeat(1.0), 1e-3) {
+            Err(ControlError::NonFinite { what, .. }) => assert_eq!(what, "A(1,1)"),
+            other => panic!("{other:?}"),
+        }
+        assert!(jacobian(g, &Vector2::new(1.0, 1.0), &Vector2::repeat(1.0), 0.0).is_err());
+        assert!(jacobian(g, &Vector2::new(1.0, 1.0), &Vector2::new(1.0, -1.0), 1e-6).is_err());
+        let mut m = Matrix3::<f64>::identity();
+        m[(2, 1)] = f64::NAN;
+        assert!(matches!(eigenvalues(&m), Err(ControlError::Math(_))));
+        assert!(eigenvalues(&nalgebra::DMatrix::<f64>::zeros(2, 3)).is_err());
+    }
+}

@@ -1,0 +1,413 @@
+//! Dynamic positioning: the nonlinear PD law of eq. (44) with gains by pole
+//! placement (eq. (45)–(46)), and a PID with anti-windup.
+//!
+//! Plant (eq. (41)–(42)), 3 DOF, NED position and heading `η = [x, y, ψ]`
+//! (m, m, rad), body velocity `ν = [u, v, r]` (m/s, m/s, rad/s):
+//!
+//! ```text
+//! η̇ = R(ψ) ν,     M3 ν̇ + D3 ν = τ      (τ = [X, Y, N] in N, N, N·m, body)
+//! ```
+//!
+//! # How the heading enters
+//! Write the position error in NED, `η̃ = η − η_d` (heading difference through
+//! `ssa`). Keel's law ([`DpGains::tau`]) applies the stiffness to the error
+//! *rotated into body*:
+//!
+//! ```text
+//! τ = −Kp Rᵀ(ψ) η̃ − Kd ν                                   (heading-independent form)
+//! ```
+//!
+//! Linearised about any set-point heading ψ₀, with `z = Rᵀ(ψ₀) η̃` the closed
+//! loop is `M3 z̈ + (D3 + Kd) ż + Kp z = 0`, whatever ψ₀ is. With the gains of
+//! eq. (46), `Kp = M3 diag(ω²)` and `Kd = M3 diag(2ζω) − D3`, this is
+//! `M3 (z̈ + diag(2ζω) ż + diag(ω²) z) = 0`: three decoupled mass-spring-dampers,
+//! poles `s² + 2ζᵢωᵢ s + ωᵢ² = 0`, even though `M3` is not diagonal (the mass
+//! is factored out on the left).
+//!
+//! Eq. (44) as printed, `τ = −Rᵀ(ψ)(Kd η̇ + Kp η̃)` with constant (NED) gains,
+//! is [`DpGains::tau_eq44`]: its damping term is `−Rᵀ Kd R ν`, which the guide
+//! makes heading-independent by taking `Kd = R Kd* Rᵀ`; its stiffness
+//! `Rᵀ(ψ) Kp η̃` is not, and the linearised stiffness in body is
+//! `Rᵀ(ψ₀) Kp R(ψ₀)`. Its poles are the designed ones only where that equals
+//! `Kp` (ψ₀ = 0, or `Kp` a multiple of the identity in the horizontal plane).
+//!
+//! The gains returned by [`DpGains::pole_placement`] are in general not
+//! symmetric (`M3 diag(ω²)` is symmetric only if `ω₂ = ω₃` or `M3` is
+//! diagonal in sway–yaw); pole placement does not need symmetry.
+
+use crate::error::{ControlError, finite, limit, positive, sym_part_definite};
+use keel_math::{rotation::yaw3, sat, ssa, validate};
+use nalgebra::{Matrix3, Vector3};
+
+/// PID gain matrices of the DP law, all acting in body axes:
+/// `Kp` (N/m, N·m/rad), `Kd` (N·s/m, N·m·s/rad), `Ki` (N/(m·s), N·m/(rad·s)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DpGains {
+    kp: Matrix3<f64>,
+    kd: Matrix3<f64>,
+    ki: Matrix3<f64>,
+}
+
+impl DpGains {
+    /// Pole placement of eq. (46): `Kp = M3 diag(ω₁², ω₂², ω₃²)`,
+    /// `Kd = M3 diag(2ζ₁ω₁, 2ζ₂ω₂, 2ζ₃ω₃) − D3`, `Ki = 0`.
+    ///
+    /// `omega` are the closed-loop natural frequencies (rad/s) in surge, sway
+    /// and yaw, `zeta` the relative damping ratios. With [`DpGains::tau`] the
+    /// linearised closed loop has exactly the poles `s² + 2ζᵢωᵢ s + ωᵢ² = 0` at
+    /// every heading. A natural period `Tₙ` (s) corresponds to `ω = 2π/Tₙ`.
+    ///
+    /// # Errors
+    /// [`ControlError::NotPositive`] for a non-positive ω or ζ;
+    /// [`ControlError::Math`] if `M3` is not finite, symmetric and positive
+    /// definite or `D3` is not finite; [`ControlError::NotPositiveDefinite`] if
+    /// the symmetric part of the resulting stiffness `Kp` or total damping
+    /// `D3 + Kd` is not positive definite.
+    pub fn pole_placement(
+        m3: &Matrix3<f64>,
+        d3: &Matrix3<f64>,
+        omega: [f64; 3],
+        zeta: [f64; 3],
+    ) -> Result<Self, ControlError> {
+        validate::ensure_positive_definite(m3, "M3")?;
+        validate::ensure_finite(d3, "D3")?;
+        for i in 0..3 {
+            positive(&format!("omega[{i}]"), omega[i])?;
+            positive(&format!("zeta[{i}]"), zeta[i])?;
+        }
+        let w2 = Matrix3::from_diagonal(&Vector3::new(omega[0].powi(2), omega[1].powi(2), omega[2].powi(2)));
+        let c = Matrix3::from_diagonal(&Vector3::new(
+            2.0 * zeta[0] * omega[0],
+            2.0 * zeta[1] * omega[1],
+            2.0 * zeta[2] * omega[2],
+        ));
+        let kp = m3 * w2;
+        let damping = m3 * c;
+        sym_part_definite(&kp, "Kp", false)?;
+        sym_part_definite(&damping, "D3 + Kd", false)?;
+        Ok(Self { kp, kd: damping - d3, ki: Matrix3::zeros() })
+    }
+
+    /// Gains given directly (body axes).
+    ///
+    /// # Errors
+    /// [`ControlError::NonFinite`]/[`ControlError::Math`] for non-finite
+    /// entries; [`ControlError::NotPositiveDefinite`] unless the symmetric part
+    /// of `kp` is positive definite and those of `kd` and `ki` are positive
+    /// semidefinite.
+    pub fn from_matrices(kp: Matrix3<f64>, kd: Matrix3<f64>, ki: Matrix3<f64>) -> Result<Self, ControlError> {
+        sym_part_definite(&kp, "Kp", false)?;
+        sym_part_definite(&kd, "Kd", true)?;
+        sym_part_definite(&ki, "Ki", true)?;
+        Ok(Self { kp, kd, ki })
+    }
+
+    /// The same PD gains with integral gain `Ki = Kp diag(ωᵢ/10)`, the usual
+    /// rule that keeps the integrator an order of magnitude slower than the PD
+    /// poles (`omega` in rad/s, normally the ones passed to
+    /// [`DpGains::pole_placement`]).
+    ///
+    /// # Errors
+    /// [`ControlError::NotPositive`] for a non-positive ω.
+    pub fn with_integral_rule(self, omega: [f64; 3]) -> Result<Self, ControlError> {
+        for (i, w) in omega.iter().enumerate() {
+            positive(&format!("omega[{i}]"), *w)?;
+        }
+        let ki = self.kp * Matrix3::from_diagonal(&Vector3::new(omega[0], omega[1], omega[2])) / 10.0;
+        Ok(Self { ki, ..self })
+    }
+
+    /// Stiffness `Kp` (body axes).
+    pub fn kp(&self) -> &Matrix3<f64> {
+        &self.kp
+    }
+
+    /// Damping gain `Kd` (body axes; eq. (45)'s `Kd*`).
+    pub fn kd(&self) -> &Matrix3<f64> {
+        &self.kd
+    }
+
+    /// Integral gain `Ki` (body axes).
+    pub fn ki(&self) -> &Matrix3<f64> {
+        &self.ki
+    }
+
+    /// The PD regulation law, heading-independent form of eq. (44):
+    /// `τ = −Kp Rᵀ(ψ) η̃ − Kd ν` with `η̃ = η − η_d` (NED, heading error through
+    /// `ssa`), `ν` body velocity. Returns body `τ = [X, Y, N]`. No allocation.
+    pub fn tau(&self, eta: &Vector3<f64>, nu: &Vector3<f64>, eta_d: &Vector3<f64>) -> Vector3<f64> {
+        let e = error_ned(eta, eta_d);
+        -(self.kp * (yaw3(eta[2]).transpose() * e)) - self.kd * nu
+    }
+
+    /// Eq. (44) as printed, with the stiffness held as a constant NED matrix:
+    /// `τ = −Rᵀ(ψ) Kp η̃ − Kd ν`, where `Kd ν = Rᵀ(ψ) Kd,NED η̇` with the guide's
+    /// `Kd,NED = R Kd* Rᵀ`. Its closed-loop poles depend on the heading (see
+    /// the module doc); kept so the difference can be shown.
+    pub fn tau_eq44(&self, eta: &Vector3<f64>, nu: &Vector3<f64>, eta_d: &Vector3<f64>) -> Vector3<f64> {
+        let e = error_ned(eta, eta_d);
+        -(yaw3(eta[2]).transpose() * (self.kp * e)) - self.kd * nu
+    }
+}
+
+/// `η − η_d` with the heading difference wrapped by `ssa` (NED; m, m, rad).
+pub fn error_ned(eta: &Vector3<f64>, eta_d: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(eta[0] - eta_d[0], eta[1] - eta_d[1], ssa(eta[2] - eta_d[2]))
+}
+
+/// The DP PID with actuator limits and anti-windup:
+///
+/// ```text
+/// τ = sat( −Kp Rᵀ(ψ) η̃ − Kd (ν − Rᵀ(ψ) η̇_d) − Ki Rᵀ(ψ) ∫η̃ dt )
+/// ```
+///
+/// The integral of the NED error `∫η̃` (m·s, m·s, rad·s) is advanced by forward
+/// Euler at the fixed sample time `h`. Anti-windup by conditional
+/// integration: a step of the integrator is kept only if it does not increase
+/// the amount by which the unsaturated `τ` exceeds the limits, so under
+/// saturation the integrator can only unwind.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DpPid {
+    gains: DpGains,
+    tau_max: Vector3<f64>,
+    h: f64,
+    z: Vector3<f64>,
+}
+
+impl DpPid {
+    /// A DP PID with the given gains, per-DOF limits `|τᵢ| ≤ tau_max[i]`
+    /// (N, N, N·m; `f64::INFINITY` for none) and sample time `h` (s).
+    ///
+    /// # Errors
+    /// [`ControlError::NotPositive`] unless `h` is finite and positive and every
+    /// limit is positive (infinity allowed).
+    pub fn new(gains: DpGains, tau_max: [f64; 3], h: f64) -> Result<Self, ControlError> {
+        positive("h", h)?;
+        for (i, t) in tau_max.iter().enumerate() {
+            limit(&format!("tau_max[{i}]"), *t)?;
+        }
+        Ok(Self { gains, tau_max: Vector3::from(tau_max), h, z: Vector3::zeros() })
+    }
+
+    /// One control step: the saturated body `τ` for position/heading `eta`
+    /// (NED), body velocity `nu`, set-point `eta_d` and its NED rate
+    /// `eta_d_dot` (zero for regulation; from a [`crate::reference`] model for
+    /// set-point changes). Advances the integrator by `h`. No allocation.
+    pub fn update(
+        &mut self,
+        eta: &Vector3<f64>,
+        nu: &Vector3<f64>,
+        eta_d: &Vector3<f64>,
+        eta_d_dot: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        let rt = yaw3(eta[2]).transpose();
+        let e = error_ned(eta, eta_d);
+        let pd = -(self.gains.kp * (rt * e)) - self.gains.kd * (nu - rt * eta_d_dot);
+        let old = pd - self.gains.ki * (rt * self.z);
+        let z_new = self.z + e * self.h;
+        let new = pd - self.gains.ki * (rt * z_new);
+        let tau = if excess(&new, &self.tau_max) <= excess(&old, &self.tau_max) {
+            self.z = z_new;
+            new
+        } else {
+            old
+        };
+        Vector3::new(sat(tau[0], self.tau_max[0]), sat(tau[1], self.tau_max[1]), sat(tau[2], self.tau_max[2]))
+    }
+
+    /// The integrator state `∫η̃ dt` (NED; m·s, m·s, rad·s).
+    pub fn integral(&self) -> &Vector3<f64> {
+        &self.z
+    }
+
+    /// Clears the integrator.
+    pub fn reset(&mut self) {
+        self.z = Vector3::zeros();
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> &DpGains {
+        &self.gains
+    }
+
+    /// The sample time (s).
+    pub fn h(&self) -> f64 {
+        self.h
+    }
+}
+
+/// How far `tau` lies outside `[-max, max]`, each channel scaled by its limit.
+fn excess(tau: &Vector3<f64>, max: &Vector3<f64>) -> f64 {
+    (0..3).map(|i| ((tau[i].abs() - max[i]).max(0.0) / max[i]).min(f64::MAX)).sum()
+}
+
+/// Checks a user-supplied 3-vector for finiteness, naming it.
+pub(crate) fn ensure_finite3(what: &str, v: &[f64; 3]) -> Result<(), ControlError> {
+    for (i, x) in v.iter().enumerate() {
+        finite(&format!("{what}[{i}]"), *x)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::{closed_loop_poles, pole_mismatch, second_order_poles};
+    use nalgebra::{Complex, Vector6};
+    use proptest::prelude::*;
+
+    /// The rig's M3, D3 from the printed Appendix A (eq. (43)).
+    fn rig() -> (Matrix3<f64>, Matrix3<f64>) {
+        let m = Matrix3::new(0.0044, 0.0, 0.0, 0.0, 0.0069, -0.0014, 0.0, -0.0014, 6.9241) * 1e10;
+        let d = Matrix3::new(0.0004, 0.0, 0.0, 0.0, 0.0003, -0.0002, 0.0, -0.0002, 0.8656) * 1e9;
+        (m, d)
+    }
+
+    fn poles_at(
+        law: impl Fn(&Vector3<f64>, &Vector3<f64>, &Vector3<f64>) -> Vector3<f64>,
+        psi0: f64,
+    ) -> Vec<Complex<f64>> {
+        let (m, d) = rig();
+        let m_inv = m.try_inverse().unwrap();
+        let eta_d = Vector3::new(10.0, -5.0, psi0);
+        let f = |x: &Vector6<f64>| {
+            let eta = Vector3::new(x[0], x[1], x[2]);
+            let nu = Vector3::new(x[3], x[4], x[5]);
+            let tau = law(&eta, &nu, &eta_d);
+            let a = yaw3(eta[2]) * nu;
+            let b = m_inv * (tau - d * nu);
+            Vector6::new(a[0], a[1], a[2], b[0], b[1], b[2])
+        };
+        let x0 = Vector6::new(eta_d[0], eta_d[1], eta_d[2], 0.0, 0.0, 0.0);
+        closed_loop_poles(f, &x0, &Vector6::repeat(1.0)).unwrap()
+    }
+
+    fn designed(w: [f64; 3], z: [f64; 3]) -> Vec<Complex<f64>> {
+        (0..3).flat_map(|i| second_order_poles(w[i], z[i])).collect()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+        /// Eigenvalues of the linearised closed loop equal the designed poles at any heading.
+        #[test]
+        fn pole_placement_lands_at_every_heading(
+            psi0 in -std::f64::consts::PI..std::f64::consts::PI,
+            w0 in 0.02f64..0.1, w1 in 0.02f64..0.1, w2 in 0.02f64..0.1,
+            z in 0.6f64..0.95,
+        ) {
+            let (m, d) = rig();
+            let (w, zz) = ([w0, w1, w2], [z, z + 0.02, z + 0.04]);
+            let g = DpGains::pole_placement(&m, &d, w, zz).unwrap();
+            let p = poles_at(|e, n, ed| g.tau(e, n, ed), psi0);
+            prop_assert!(pole_mismatch(&designed(w, zz), &p) < 1e-6, "{p:?}");
+        }
+    }
+
+    #[test]
+    fn critically_damped_design_and_eq44_heading_dependence() {
+        let (m, d) = rig();
+        let w = [0.05, 0.06, 0.04];
+        let g = DpGains::pole_placement(&m, &d, w, [1.0; 3]).unwrap();
+        // Double poles split by about sqrt(finite-difference error): loose tolerance.
+        for psi in [0.0, 1.0, -2.5] {
+            let p = poles_at(|e, n, ed| g.tau(e, n, ed), psi);
+            assert!(pole_mismatch(&designed(w, [1.0; 3]), &p) < 1e-3, "psi {psi}: {p:?}");
+        }
+        // Eq. (44) with constant NED stiffness: right at psi = 0, wrong at 60 degrees.
+        let p0 = poles_at(|e, n, ed| g.tau_eq44(e, n, ed), 0.0);
+        assert!(pole_mismatch(&designed(w, [1.0; 3]), &p0) < 1e-3);
+        let p60 = poles_at(|e, n, ed| g.tau_eq44(e, n, ed), 60f64.to_radians());
+        assert!(pole_mismatch(&designed(w, [1.0; 3]), &p60) > 0.05, "{p60:?}");
+    }
+
+    #[test]
+    fn gains_are_eq46() {
+        let (m, d) = rig();
+        let g = DpGains::pole_placement(&m, &d, [0.05, 0.06, 0.04], [0.9, 1.0, 1.1]).unwrap();
+        let expect_kp = m * Matrix3::from_diagonal(&Vector3::new(0.0025, 0.0036, 0.0016));
+        let expect_kd = m * Matrix3::from_diagonal(&Vector3::new(0.09, 0.12, 0.088)) - d;
+        assert!((g.kp() - expect_kp).norm() < 1e-9 * expect_kp.norm());
+        assert!((g.kd() - expect_kd).norm() < 1e-9 * expect_kd.norm());
+        assert_eq!(*g.ki(), Matrix3::zeros());
+        let gi = g.with_integral_rule([0.05, 0.06, 0.04]).unwrap();
+        assert!((gi.ki()[(2, 2)] - 0.004 * g.kp()[(2, 2)]).abs() < 1e-9 * g.kp()[(2, 2)]);
+    }
+
+    #[test]
+    fn bad_inputs_are_typed_errors() {
+        let (m, d) = rig();
+        let e = DpGains::pole_placement(&m, &d, [0.05, 0.0, 0.05], [1.0; 3]).unwrap_err();
+        assert_eq!(e, ControlError::NotPositive { what: "omega[1]".into(), value: 0.0 });
+        assert!(matches!(
+            DpGains::pole_placement(&m, &d, [0.05; 3], [1.0, 1.0, f64::NAN]),
+            Err(ControlError::NotPositive { .. })
+        ));
+        let mut bad = m;
+        bad[(1, 2)] = 0.0;
+        assert!(matches!(DpGains::pole_placement(&bad, &d, [0.05; 3], [1.0; 3]), Err(ControlError::Math(_))));
+        let mut nan = d;
+        nan[(0, 0)] = f64::NAN;
+        let e = DpGains::pole_placement(&m, &nan, [0.05; 3], [1.0; 3]).unwrap_err();
+        assert!(e.to_string().contains("D3(1,1)"), "{e}");
+        assert!(matches!(
+            DpGains::from_matrices(-Matrix3::identity(), Matrix3::identity(), Matrix3::zeros()),
+            Err(ControlError::NotPositiveDefinite { .. })
+        ));
+        let g = DpGains::pole_placement(&m, &d, [0.05; 3], [1.0; 3]).unwrap();
+        assert!(matches!(DpPid::new(g, [1e6; 3], 0.0), Err(ControlError::NotPositive { .. })));
+        assert!(matches!(DpPid::new(g, [1e6, -1.0, 1e6], 0.1), Err(ControlError::NotPositive { .. })));
+    }
+
+    /// A constant NED disturbance larger than the thrust limit: without anti-windup the
+    /// integrator grows without bound; with it the integrator stays bounded.
+    #[test]
+    fn anti_windup_bounds_the_integrator() {
+        let (m, d) = rig();
+        let w = [0.05; 3];
+        let g = DpGains::pole_placement(&m, &d, w, [1.0; 3]).unwrap().with_integral_rule(w).unwrap();
+        let limit = [2.0e5, 2.0e5, 1.0e8];
+        let h = 0.5;
+        let disturbance = Vector3::new(3.0e5, 0.0, 0.0); // body = NED at psi = 0, exceeds surge limit
+        let run = |limits: [f64; 3]| {
+            let mut pid = DpPid::new(g, limits, h).unwrap();
+            let (mut eta, mut nu) = (Vector3::zeros(), Vector3::zeros());
+            let m_inv = m.try_inverse().unwrap();
+            let mut zmax = Vec::new();
+            for k in 0..4000 {
+                let tau = pid.update(&eta, &nu, &Vector3::zeros(), &Vector3::zeros());
+                let tau_applied = Vector3::new(sat(tau[0], limit[0]), sat(tau[1], limit[1]), sat(tau[2], limit[2]));
+                nu += m_inv * (tau_applied + disturbance - d * nu) * h;
+                eta += yaw3(eta[2]) * nu * h;
+                if k % 1000 == 999 {
+                    zmax.push(pid.integral().norm());
+                }
+            }
+            zmax
+        };
+        let with = run(limit);
+        let without = run([f64::INFINITY; 3]);
+        // Anti-windup: the integrator settles (last two checkpoints within 1 %).
+        assert!((with[3] - with[2]).abs() < 0.01 * with[3], "{with:?}");
+        // Without the limit in the controller the integrator keeps winding up.
+        assert!(without[3] > 1.3 * without[2], "{without:?}");
+        assert!(without[3] > 5.0 * with[3]);
+    }
+
+    #[test]
+    fn heading_error_uses_ssa() {
+        let (m, d) = rig();
+        let g = DpGains::pole_placement(&m, &d, [0.05; 3], [1.0; 3]).unwrap();
+        let a = g.tau(
+            &Vector3::new(0.0, 0.0, 179f64.to_radians()),
+            &Vector3::zeros(),
+            &Vector3::new(0.0, 0.0, -179f64.to_radians()),
+        );
+        let b = g.tau(
+            &Vector3::new(0.0, 0.0, -1f64.to_radians()),
+            &Vector3::zeros(),
+            &Vector3::new(0.0, 0.0, 1f64.to_radians()),
+        );
+        // Same 2-degree error, with the yaw moment opposing it (-Kp ψ̃ with ψ̃ = -2° ⇒ positive moment).
+        assert!(a[2] > 0.0 && (a[2] - b[2]).abs() < 1e-9 * b[2].abs(), "{a} {b}");
+    }
+}

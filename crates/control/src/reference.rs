@@ -1,0 +1,124 @@
+//! Set-point reference model: a third-order low-pass filter per degree of
+//! freedom, so a set-point step becomes a smooth trajectory `η_d, η̇_d, η̈_d`
+//! that the DP loop can follow without saturating the thrusters.
+//!
+//! Per DOF, with filter natural frequency ω (rad/s) and damping ζ:
+//!
+//! ```text
+//! x_d⁽³⁾ + (2ζ+1) ω ẍ_d + (2ζ+1) ω² ẋ_d + ω³ x_d = ω³ r
+//! ```
+//!
+//! i.e. a first-order low-pass `ω/(s+ω)` in series with a mass-spring-damper
+//! `ω²/(s² + 2ζωs + ω²)`: poles `−ω` and `−ζω ± ω√(ζ²−1)`, unit static gain.
+//! For the heading, `r − x_d` is taken through `ssa` and `x_d` is kept in
+//! `[-π, π)`, so a command across ±π turns the short way.
+
+use crate::dp::ensure_finite3;
+use crate::error::{ControlError, positive};
+use keel_math::{integrate::rk4_step, ssa};
+use nalgebra::{Vector3, vector};
+
+/// The third-order reference model for `[x, y, ψ]` (NED; m, m, rad).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReferenceModel3 {
+    omega: [f64; 3],
+    zeta: [f64; 3],
+    h: f64,
+    pos: Vector3<f64>,
+    vel: Vector3<f64>,
+    acc: Vector3<f64>,
+}
+
+impl ReferenceModel3 {
+    /// A reference model at rest at `eta0`, with filter frequencies `omega`
+    /// (rad/s), damping ratios `zeta` and sample time `h` (s). Each step is one
+    /// RK4 step of the filter.
+    ///
+    /// # Errors
+    /// [`ControlError::NotPositive`] for a non-positive ω, ζ or `h`;
+    /// [`ControlError::NonFinite`] for a non-finite `eta0`.
+    pub fn new(omega: [f64; 3], zeta: [f64; 3], h: f64, eta0: [f64; 3]) -> Result<Self, ControlError> {
+        for i in 0..3 {
+            positive(&format!("omega[{i}]"), omega[i])?;
+            positive(&format!("zeta[{i}]"), zeta[i])?;
+        }
+        positive("h", h)?;
+        ensure_finite3("eta0", &eta0)?;
+        let mut pos = Vector3::from(eta0);
+        pos[2] = ssa(pos[2]);
+        Ok(Self { omega, zeta, h, pos, vel: Vector3::zeros(), acc: Vector3::zeros() })
+    }
+
+    /// Advances the filter by `h` towards the set-point `r` (NED) and returns
+    /// `(η_d, η̇_d, η̈_d)`.
+    pub fn update(&mut self, r: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        for i in 0..3 {
+            let (w, z) = (self.omega[i], self.zeta[i]);
+            let target = r[i];
+            let heading = i == 2;
+            let f = |_t: f64, s: &Vector3<f64>| {
+                let e = if heading { ssa(target - s[0]) } else { target - s[0] };
+                vector![s[1], s[2], w.powi(3) * e - (2.0 * z + 1.0) * w * s[2] - (2.0 * z + 1.0) * w * w * s[1]]
+            };
+            let s = rk4_step(f, 0.0, &vector![self.pos[i], self.vel[i], self.acc[i]], self.h);
+            self.pos[i] = if heading { ssa(s[0]) } else { s[0] };
+            self.vel[i] = s[1];
+            self.acc[i] = s[2];
+        }
+        (self.pos, self.vel, self.acc)
+    }
+
+    /// Current `(η_d, η̇_d, η̈_d)` without advancing.
+    pub fn state(&self) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        (self.pos, self.vel, self.acc)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::{closed_loop_poles, pole_mismatch, second_order_poles};
+    use nalgebra::Complex;
+
+    #[test]
+    fn poles_and_unit_gain() {
+        let (w, z) = (0.05_f64, 0.8_f64);
+        let f = |s: &Vector3<f64>| {
+            Vector3::new(s[1], s[2], -w.powi(3) * s[0] - (2.0 * z + 1.0) * w * s[2] - (2.0 * z + 1.0) * w * w * s[1])
+        };
+        let p = closed_loop_poles(f, &Vector3::zeros(), &Vector3::repeat(1.0)).unwrap();
+        let [a, b] = second_order_poles(w, z);
+        assert!(pole_mismatch(&[Complex::new(-w, 0.0), a, b], &p) < 1e-6, "{p:?}");
+
+        let mut rm = ReferenceModel3::new([w; 3], [z; 3], 0.5, [0.0, 0.0, 0.0]).unwrap();
+        let r = Vector3::new(10.0, -4.0, 0.5);
+        let mut vmax = 0.0_f64;
+        for _ in 0..4000 {
+            let (_, v, _) = rm.update(&r);
+            vmax = vmax.max(v[0].abs());
+        }
+        let (pos, vel, _) = rm.state();
+        assert!((pos - r).norm() < 1e-6 && vel.norm() < 1e-8, "{pos} {vel}");
+        assert!(vmax < 10.0 * w, "smooth: peak speed {vmax}");
+    }
+
+    #[test]
+    fn heading_turns_the_short_way() {
+        let mut rm = ReferenceModel3::new([0.05; 3], [1.0; 3], 0.5, [0.0, 0.0, 175f64.to_radians()]).unwrap();
+        let r = Vector3::new(0.0, 0.0, -175f64.to_radians());
+        let mut min_rate = 0.0_f64;
+        for _ in 0..4000 {
+            let (_, v, _) = rm.update(&r);
+            min_rate = min_rate.min(v[2]);
+        }
+        assert!(min_rate >= -1e-12, "turned to port: {min_rate}");
+        assert!(ssa(rm.state().0[2] - r[2]).abs() < 1e-6);
+    }
+
+    #[test]
+    fn bad_inputs_are_typed_errors() {
+        assert!(ReferenceModel3::new([0.05, 0.0, 0.05], [1.0; 3], 0.5, [0.0; 3]).is_err());
+        assert!(ReferenceModel3::new([0.05; 3], [1.0; 3], 0.5, [0.0, f64::NAN, 0.0]).is_err());
+        assert!(ReferenceModel3::new([0.05; 3], [1.0; 3], -0.5, [0.0; 3]).is_err());
+    }
+}

@@ -1,0 +1,158 @@
+//! Surge speed control for `m u̇ + d|u|u = τ` (eq. (61)) by feedback
+//! linearisation with a PI on the speed error and reference feed-forward.
+//!
+//! With `ũ = u − u_d` and `z = ∫ũ dt`:
+//!
+//! ```text
+//! τ = m a + d|u|u,     a = u̇_d − Kp ũ − Ki z
+//! ```
+//!
+//! Inserting into the plant gives `u̇ = a`, so `ũ̇ + Kp ũ + Ki z = 0`, i.e.
+//! `z̈ + Kp ż + Ki z = 0`: a second-order error system. `Kp = 2λ`, `Ki = λ²`
+//! places a double pole at `s = −λ` and `ũ(t) = ũ₀ (1 − λt) e^{−λt}` from
+//! `z(0) = 0`: exponential convergence at rate λ. The mass multiplies the
+//! commanded acceleration once, in `τ = m a` (not also inside `a`).
+
+use crate::error::{ControlError, finite, limit, positive};
+use keel_math::sat;
+
+/// The feedback-linearising PI surge-speed controller (m/s in, N out).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurgeSpeed {
+    m: f64,
+    d: f64,
+    kp: f64,
+    ki: f64,
+    h: f64,
+    tau_max: f64,
+    z: f64,
+}
+
+impl SurgeSpeed {
+    /// A controller for mass (incl. added mass) `m` (kg), quadratic drag `d`
+    /// (kg/m), closed-loop rate `lambda` (rad/s; double pole at −λ) and sample
+    /// time `h` (s). `Kp = 2λ` (1/s), `Ki = λ²` (1/s²).
+    ///
+    /// # Errors
+    /// [`ControlError::NotPositive`] if `m`, `lambda` or `h` is not finite and
+    /// positive; [`ControlError::NonFinite`] if `d` is not finite, and
+    /// `NotPositive` if it is negative.
+    pub fn new(m: f64, d: f64, lambda: f64, h: f64) -> Result<Self, ControlError> {
+        positive("m", m)?;
+        finite("d", d)?;
+        if d < 0.0 {
+            return Err(ControlError::NotPositive { what: "d".into(), value: d });
+        }
+        positive("lambda", lambda)?;
+        positive("h", h)?;
+        Ok(Self { m, d, kp: 2.0 * lambda, ki: lambda * lambda, h, tau_max: f64::INFINITY, z: 0.0 })
+    }
+
+    /// The same controller with the thrust limited to `|τ| ≤ tau_max` (N) and
+    /// conditional-integration anti-windup.
+    ///
+    /// # Errors
+    /// [`ControlError::NotPositive`] for a non-positive limit.
+    pub fn with_limit(self, tau_max: f64) -> Result<Self, ControlError> {
+        limit("tau_max", tau_max)?;
+        Ok(Self { tau_max, ..self })
+    }
+
+    /// Proportional gain `Kp = 2λ` (1/s).
+    pub fn kp(&self) -> f64 {
+        self.kp
+    }
+
+    /// Integral gain `Ki = λ²` (1/s²).
+    pub fn ki(&self) -> f64 {
+        self.ki
+    }
+
+    /// The integrator `∫(u − u_d) dt` (m).
+    pub fn integral(&self) -> f64 {
+        self.z
+    }
+
+    /// One step: thrust `τ` (N) for surge speed `u`, desired speed `u_d` (m/s)
+    /// and its rate `u_d_dot` (m/s²). Advances the integrator by `h` unless
+    /// that would push a saturated thrust further.
+    pub fn update(&mut self, u: f64, u_d: f64, u_d_dot: f64) -> f64 {
+        let e = u - u_d;
+        let tau_of = |z: f64| self.m * (u_d_dot - self.kp * e - self.ki * z) + self.d * u.abs() * u;
+        let old = tau_of(self.z);
+        let z_new = self.z + self.h * e;
+        let new = tau_of(z_new);
+        let over = |t: f64| (t.abs() - self.tau_max).max(0.0);
+        let tau = if over(new) <= over(old) {
+            self.z = z_new;
+            new
+        } else {
+            old
+        };
+        sat(tau, self.tau_max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Simulates the plant m u̇ + d|u|u = τ under the controller (RK4 plant, ZOH τ).
+    fn run(ctrl: &mut SurgeSpeed, m: f64, d: f64, u0: f64, u_d: f64, t_end: f64, h: f64) -> Vec<(f64, f64)> {
+        let mut u = u0;
+        let mut out = Vec::new();
+        for k in 0..(t_end / h) as usize {
+            let tau = ctrl.update(u, u_d, 0.0);
+            let f = |x: f64| (tau - d * x.abs() * x) / m;
+            let (k1, k2) = (f(u), f(u + 0.5 * h * f(u)));
+            let k3 = f(u + 0.5 * h * k2);
+            let k4 = f(u + h * k3);
+            u += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+            out.push(((k + 1) as f64 * h, u - u_d));
+        }
+        out
+    }
+
+    #[test]
+    fn error_follows_the_double_pole_at_minus_lambda() {
+        let (m, d, lambda, h) = (2.0e5, 4.0e3, 0.2, 1e-3);
+        let mut c = SurgeSpeed::new(m, d, lambda, h).unwrap();
+        let e0 = 3.0 - 5.0;
+        let trace = run(&mut c, m, d, 3.0, 5.0, 30.0, h);
+        // ũ(t) = ũ₀ (1 − λt) e^{−λt} for z(0) = 0 (continuous-time law; h = 1 ms).
+        for &(t, e) in trace.iter().step_by(1000) {
+            let exact = e0 * (1.0 - lambda * t) * (-lambda * t).exp();
+            assert!((e - exact).abs() < 2e-3 * e0.abs(), "t {t}: {e} vs {exact}");
+        }
+    }
+
+    #[test]
+    fn anti_windup_bounds_the_integrator() {
+        let (m, d) = (2.0e5, 4.0e3);
+        let mut c = SurgeSpeed::new(m, d, 0.2, 0.01).unwrap().with_limit(5.0e4).unwrap();
+        // 5e4 N holds at most sqrt(5e4/4e3) = 3.5 m/s: a 6 m/s command saturates for ever.
+        run(&mut c, m, d, 0.0, 6.0, 100.0, 0.01);
+        let z1 = c.integral();
+        run(&mut c, m, d, 3.5, 6.0, 100.0, 0.01);
+        assert!((c.integral() - z1).abs() < 1e-6 * z1.abs().max(1.0), "{z1} -> {}", c.integral());
+        let mut free = SurgeSpeed::new(m, d, 0.2, 0.01).unwrap();
+        let mut u = 0.0;
+        for _ in 0..20000 {
+            let tau = sat(free.update(u, 6.0, 0.0), 5.0e4);
+            u += 0.01 * (tau - d * u.abs() * u) / m;
+        }
+        assert!(free.integral().abs() > 50.0 * z1.abs().max(1.0), "{}", free.integral());
+    }
+
+    #[test]
+    fn bad_inputs_are_typed_errors() {
+        assert_eq!(
+            SurgeSpeed::new(0.0, 1.0, 0.1, 0.1).unwrap_err(),
+            ControlError::NotPositive { what: "m".into(), value: 0.0 }
+        );
+        assert!(matches!(SurgeSpeed::new(1.0, f64::NAN, 0.1, 0.1), Err(ControlError::NonFinite { .. })));
+        assert!(matches!(SurgeSpeed::new(1.0, -1.0, 0.1, 0.1), Err(ControlError::NotPositive { .. })));
+        assert!(matches!(SurgeSpeed::new(1.0, 1.0, -0.1, 0.1), Err(ControlError::NotPositive { .. })));
+        assert!(SurgeSpeed::new(1.0, 1.0, 0.1, 0.1).unwrap().with_limit(0.0).is_err());
+    }
+}
