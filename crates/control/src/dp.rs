@@ -192,7 +192,9 @@ impl DpPid {
     /// One control step: the saturated body `τ` for position/heading `eta`
     /// (NED), body velocity `nu`, set-point `eta_d` and its NED rate
     /// `eta_d_dot` (zero for regulation; from a [`crate::reference`] model for
-    /// set-point changes). Advances the integrator by `h`. No allocation.
+    /// set-point changes). The output uses the integrator as it stood; it is
+    /// then advanced by `h η̃` unless that would increase the saturation
+    /// excess. No allocation.
     pub fn update(
         &mut self,
         eta: &Vector3<f64>,
@@ -206,13 +208,10 @@ impl DpPid {
         let old = pd - self.gains.ki * (rt * self.z);
         let z_new = self.z + e * self.h;
         let new = pd - self.gains.ki * (rt * z_new);
-        let tau = if excess(&new, &self.tau_max) <= excess(&old, &self.tau_max) {
+        if excess(&new, &self.tau_max) <= excess(&old, &self.tau_max) {
             self.z = z_new;
-            new
-        } else {
-            old
-        };
-        Vector3::new(sat(tau[0], self.tau_max[0]), sat(tau[1], self.tau_max[1]), sat(tau[2], self.tau_max[2]))
+        }
+        Vector3::new(sat(old[0], self.tau_max[0]), sat(old[1], self.tau_max[1]), sat(old[2], self.tau_max[2]))
     }
 
     /// The integrator state `∫η̃ dt` (NED; m·s, m·s, rad·s).

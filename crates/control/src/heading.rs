@@ -96,8 +96,8 @@ impl HeadingPd {
 
     /// One step: rudder angle δ (rad) for heading `psi`, yaw rate `r`,
     /// desired heading `psi_d` and desired yaw rate `r_d` (rad, rad/s).
-    /// `ψ̃ = ssa(ψ − ψ_d)`. Advances the integrator by `h` unless that would
-    /// push a saturated rudder further.
+    /// `ψ̃ = ssa(ψ − ψ_d)`. The output uses the integrator as it stood; it is
+    /// then advanced by `h ψ̃` unless that would push a saturated rudder further.
     pub fn update(&mut self, psi: f64, r: f64, psi_d: f64, r_d: f64) -> f64 {
         let e = ssa(psi - psi_d);
         let pd = -self.kp * e - self.kd * (r - r_d);
@@ -105,13 +105,10 @@ impl HeadingPd {
         let z_new = self.z + self.h * e;
         let new = pd - self.ki * z_new;
         let over = |d: f64| (d.abs() - self.delta_max).max(0.0);
-        let delta = if over(new) <= over(old) {
+        if over(new) <= over(old) {
             self.z = z_new;
-            new
-        } else {
-            old
-        };
-        sat(delta, self.delta_max)
+        }
+        sat(old, self.delta_max)
     }
 
     /// The integrator `∫ψ̃ dt` (rad·s).

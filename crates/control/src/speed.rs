@@ -74,8 +74,10 @@ impl SurgeSpeed {
     }
 
     /// One step: thrust `τ` (N) for surge speed `u`, desired speed `u_d` (m/s)
-    /// and its rate `u_d_dot` (m/s²). Advances the integrator by `h` unless
-    /// that would push a saturated thrust further.
+    /// and its rate `u_d_dot` (m/s²). The output uses the integrator as it
+    /// stood (`z_k`); then `z_{k+1} = z_k + h ũ_k`, unless that would push a
+    /// saturated thrust further. With this ordering and Euler sampling the
+    /// sampled error system has its double pole exactly at `1 − λh`.
     pub fn update(&mut self, u: f64, u_d: f64, u_d_dot: f64) -> f64 {
         let e = u - u_d;
         let tau_of = |z: f64| self.m * (u_d_dot - self.kp * e - self.ki * z) + self.d * u.abs() * u;
@@ -83,13 +85,10 @@ impl SurgeSpeed {
         let z_new = self.z + self.h * e;
         let new = tau_of(z_new);
         let over = |t: f64| (t.abs() - self.tau_max).max(0.0);
-        let tau = if over(new) <= over(old) {
+        if over(new) <= over(old) {
             self.z = z_new;
-            new
-        } else {
-            old
-        };
-        sat(tau, self.tau_max)
+        }
+        sat(old, self.tau_max)
     }
 }
 
