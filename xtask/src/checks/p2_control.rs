@@ -18,14 +18,11 @@ pub fn checks() -> Vec<Check> {
     ]
 }
 
-/// M3 and D3 of eq. (42)–(43) from the printed Appendix A (surge, sway, yaw
-/// rows and columns of M_RB + M_A and D; M_RB(1,1) = 0.0027e10 as restored in
-/// the models issue).
-fn rig_3dof() -> (Matrix3<f64>, Matrix3<f64>) {
-    let m =
-        Matrix3::new(0.0027 + 0.0017, 0.0, 0.0, 0.0, 0.0027 + 0.0042, -0.0014, 0.0, -0.0014, 3.7192 + 3.2049) * 1e10;
-    let d = Matrix3::new(0.0004, 0.0, 0.0, 0.0, 0.0003, -0.0002, 0.0, -0.0002, 0.8656) * 1e9;
-    (m, d)
+/// M3 and D3 of eq. (42)–(43) from the printed Appendix A (keel-models'
+/// `exam2018` rig reduced to surge, sway, yaw).
+fn rig_3dof() -> Result<(Matrix3<f64>, Matrix3<f64>), Box<dyn std::error::Error>> {
+    let dof3 = keel_models::rig::Rig::builtin("exam2018")?.reduce_3dof();
+    Ok((dof3.m, dof3.d))
 }
 
 /// Eigenvalues of the 3-DOF closed loop `η̇ = R(ψ)ν, M3 ν̇ + D3 ν = τ(η, ν)`,
@@ -60,7 +57,7 @@ fn worst_pole(designed: &[Complex<f64>], actual: &[Complex<f64>]) -> (f64, f64) 
 /// form. Control case: a deliberately wrong Kd (the −D3 forgotten) must be
 /// rejected by the same comparison.
 fn check_2d() -> CheckResult {
-    let (m3, d3) = rig_3dof();
+    let (m3, d3) = rig_3dof()?;
     let periods = [150.0, 180.0, 120.0]; // s, surge, sway, yaw — all inside 100–200 s
     let omega = periods.map(|t| 2.0 * PI / t);
     let zeta = [1.0; 3];

@@ -5,7 +5,8 @@ use keel_control::analysis::{closed_loop_poles, omega_zeta, pole_mismatch, secon
 use keel_control::heading::{HeadingPd, pd_gains};
 use keel_control::speed::SurgeSpeed;
 use keel_math::integrate::rk4_step;
-use nalgebra::{Complex, Vector2};
+use keel_models::ship::{Nomoto, Surge};
+use nalgebra::{Complex, Vector1, Vector2};
 
 pub fn checks() -> Vec<Check> {
     vec![
@@ -14,15 +15,6 @@ pub fn checks() -> Vec<Check> {
     ]
 }
 
-/// Plant of eq. (61): u̇ = (τ − d|u|u)/m.
-fn surge_u_dot(m: f64, d: f64, u: f64, tau: f64) -> f64 {
-    (tau - d * u.abs() * u) / m
-}
-
-/// Plant of eq. (59)–(60): ψ̇ = r, ṙ = (Kδ − r)/T.
-fn nomoto_r_dot(t: f64, k: f64, r: f64, delta: f64) -> f64 {
-    (k * delta - r) / t
-}
 
 /// The exponential convergence rate of a sampled second-order error signal by
 /// Prony's method: any autonomous 2nd-order linear system sampled every `dt`
@@ -56,6 +48,7 @@ fn fit_rate(samples: &[(f64, f64)]) -> f64 {
 /// The closed surge loop `[u, z]` (z = ∫ũ) with the commanded acceleration
 /// `a(u, z)`; `tau = m_outer a + d|u|u`.
 struct SurgeLoop {
+    plant: Surge,
     m: f64,
     d: f64,
     lambda: f64,
@@ -72,7 +65,7 @@ impl SurgeLoop {
         self.m * a + self.d * u.abs() * u
     }
     fn f(&self, x: &Vector2<f64>) -> Vector2<f64> {
-        Vector2::new(surge_u_dot(self.m, self.d, x[0], self.tau(x[0], x[1])), x[0] - self.u_d)
+        Vector2::new(self.plant.u_dot(x[0], self.tau(x[0], x[1])), x[0] - self.u_d)
     }
     /// Simulates from u0 (RK4, h = 1 ms) and returns (t, ũ) samples every 0.1 s.
     fn simulate(&self, u0: f64, t_end: f64) -> Vec<(f64, f64)> {
@@ -103,7 +96,7 @@ fn check_3a() -> CheckResult {
     let window = |s: Vec<(f64, f64)>| {
         s.into_iter().filter(|(t, _)| *t >= 1.0 - 1e-9 && (t - t.round()).abs() < 1e-6).collect::<Vec<_>>()
     };
-    let keel = SurgeLoop { m, d, lambda, u_d, as_printed: false };
+    let keel = SurgeLoop { plant: Surge::new(m, d)?, m, d, lambda, u_d, as_printed: false };
     let guide = SurgeLoop { as_printed: true, ..keel };
     let rate_keel = fit_rate(&window(keel.simulate(u0, 60.0)));
     let rate_guide = fit_rate(&window(guide.simulate(u0, 60.0)));
@@ -116,37 +109,28 @@ fn check_3a() -> CheckResult {
     let guide_slow = p_guide.iter().map(|p| p.re).fold(f64::NEG_INFINITY, f64::max);
 
     // m = 1: the printed law is the correct one; the same fit must then agree.
-    let unit = SurgeLoop { m: 1.0, d: 0.4, lambda, u_d, as_printed: true };
+    let unit = SurgeLoop { plant: Surge::new(1.0, 0.4)?, m: 1.0, d: 0.4, lambda, u_d, as_printed: true };
     let rate_unit = fit_rate(&window(unit.simulate(u0, 60.0)));
 
     // Keel's library controller (discrete, h = 50 ms) on a realistic ship: m = 2e5 kg.
     let (ms, ds, h) = (2.0e5, 2.0e3, 0.05);
+    let ship = Surge::new(ms, ds)?;
     let mut ctrl = SurgeSpeed::new(ms, ds, lambda, h)?;
     let mut u = 3.0;
     let mut lib = Vec::new();
     for k in 1..=1200 {
         let tau = ctrl.update(u, 5.0, 0.0);
-        u = rk4_step(
-            |_, s: &nalgebra::Vector1<f64>| nalgebra::Vector1::new(surge_u_dot(ms, ds, s[0], tau)),
-            0.0,
-            &nalgebra::Vector1::new(u),
-            h,
-        )[0];
+        u = rk4_step(|_, s: &Vector1<f64>| Vector1::new(ship.u_dot(s[0], tau)), 0.0, &Vector1::new(u), h)[0];
         lib.push((k as f64 * h, u - 5.0));
     }
     let rate_lib = fit_rate(&window(lib));
     // The printed law on the same ship, same sample time: the loop gain m·Kp·h = m·2λ·h.
-    let printed = SurgeLoop { m: ms, d: ds, lambda, u_d: 5.0, as_printed: true };
+    let printed = SurgeLoop { plant: ship, m: ms, d: ds, lambda, u_d: 5.0, as_printed: true };
     let (mut up, mut zp, mut blew_up_at) = (3.0_f64, 0.0_f64, f64::NAN);
     for k in 1..=1200 {
         let tau = printed.tau(up, zp);
         zp += h * (up - 5.0);
-        up = rk4_step(
-            |_, s: &nalgebra::Vector1<f64>| nalgebra::Vector1::new(surge_u_dot(ms, ds, s[0], tau)),
-            0.0,
-            &nalgebra::Vector1::new(up),
-            h,
-        )[0];
+        up = rk4_step(|_, s: &Vector1<f64>| Vector1::new(ship.u_dot(s[0], tau)), 0.0, &Vector1::new(up), h)[0];
         if up.is_nan() || up.abs() >= 1e3 {
             blew_up_at = k as f64 * h;
             break;
@@ -186,23 +170,25 @@ fn check_3a() -> CheckResult {
 
 /// Poles of the Nomoto heading loop `T ψ̈ + (1 + K Kd) ψ̇ + K Kp ψ = 0`,
 /// obtained by linearising the closed loop numerically.
-fn heading_poles(t: f64, k: f64, kp: f64, kd: f64) -> Result<Vec<Complex<f64>>, keel_control::ControlError> {
-    let f = |x: &Vector2<f64>| Vector2::new(x[1], nomoto_r_dot(t, k, x[1], -kp * x[0] - kd * x[1]));
-    closed_loop_poles(f, &Vector2::zeros(), &Vector2::repeat(1.0))
+fn heading_poles(t: f64, k: f64, kp: f64, kd: f64) -> Result<Vec<Complex<f64>>, Box<dyn std::error::Error>> {
+    let ship = Nomoto::new(t, k)?;
+    let f = |x: &Vector2<f64>| Vector2::new(x[1], ship.r_dot(x[1], -kp * x[0] - kd * x[1]));
+    Ok(closed_loop_poles(f, &Vector2::zeros(), &Vector2::repeat(1.0))?)
 }
 
 /// A 20° heading step through the library autopilot logic with gains (Kp, Kd):
 /// percentage overshoot.
-fn step_overshoot(t: f64, k: f64, kp: f64, kd: f64) -> f64 {
+fn step_overshoot(t: f64, k: f64, kp: f64, kd: f64) -> Result<f64, Box<dyn std::error::Error>> {
+    let ship = Nomoto::new(t, k)?;
     let (h, psi_d) = (0.1, 20f64.to_radians());
     let mut x = Vector2::new(0.0, 0.0);
     let mut peak = 0.0_f64;
     for _ in 0..(3000.0 / h) as usize {
         let delta = -kp * keel_math::ssa(x[0] - psi_d) - kd * x[1];
-        x = rk4_step(|_, s| Vector2::new(s[1], nomoto_r_dot(t, k, s[1], delta)), 0.0, &x, h);
+        x = rk4_step(|_, s| Vector2::new(s[1], ship.r_dot(s[1], delta)), 0.0, &x, h);
         peak = peak.max(x[0]);
     }
-    100.0 * (peak - psi_d) / psi_d
+    Ok(100.0 * (peak - psi_d) / psi_d)
 }
 
 /// 3b: closed-loop poles with the guide's gains (67) and with Keel's, for a
@@ -221,8 +207,8 @@ fn check_3b() -> CheckResult {
     let err_guide = pole_mismatch(&designed, &p_guide);
     let (w_keel, z_keel) = omega_zeta(p_keel[1]);
     let (w_guide, z_guide) = omega_zeta(p_guide[1]);
-    let os_keel = step_overshoot(t, k, kp, kd);
-    let os_guide = step_overshoot(t, k, kp_guide, kd_guide);
+    let os_keel = step_overshoot(t, k, kp, kd)?;
+    let os_guide = step_overshoot(t, k, kp_guide, kd_guide)?;
     let os_theory = 100.0 * (-std::f64::consts::PI * zeta / (1.0 - zeta * zeta).sqrt()).exp();
     // Control cases.
     let (kp1, kd1) = (w0 * w0 / k, (2.0 * zeta * w0 - 1.0) / k);
