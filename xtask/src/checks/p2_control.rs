@@ -2,19 +2,18 @@
 
 use super::{Check, CheckResult, Outcome, Verdict};
 use keel_control::analysis::{closed_loop_poles, omega_zeta, pole_mismatch, second_order_poles};
+use keel_control::dp::DpPid;
 use keel_control::dp::{DpGains, error_ned};
 use keel_math::rotation::yaw3;
-use nalgebra::{Complex, Matrix3, Vector3, Vector6};
+use keel_models::rig::Rig;
+use keel_sim::dp::{DpLoop, DpRun, ThrustPoint, run};
+use nalgebra::{Complex, Matrix3, Matrix6, Vector3, Vector6};
 use std::f64::consts::PI;
 
 pub fn checks() -> Vec<Check> {
     vec![
         Check { id: "2d", title: "Nonlinear PD by pole placement", run: check_2d },
-        Check {
-            id: "2h",
-            title: "Roll and pitch during station keeping",
-            run: || Ok(Outcome::pending("Yes: tau_3 through thrusters at z = 10 m produces roll and pitch moments")),
-        },
+        Check { id: "2h", title: "Roll and pitch during station keeping", run: check_2h },
     ]
 }
 
@@ -127,4 +126,114 @@ fn check_2d() -> CheckResult {
     .with("guide_eq44_const_gains_pole_rel_error_psi60", const60)
     .with("kp_asymmetry", kp_asym)
     .with("control_no_minus_D3_pole_rel_error", wrong0))
+}
+
+/// The rig with every coupling between the horizontal DOFs (surge, sway, yaw)
+/// and heave/roll/pitch removed from M_RB, M_A and D.
+fn decoupled(rig: &Rig) -> Result<Rig, Box<dyn std::error::Error>> {
+    let horizontal = |i: usize| matches!(i, 0 | 1 | 5);
+    let cut = |m: &Matrix6<f64>| Matrix6::from_fn(|i, j| if horizontal(i) == horizontal(j) { m[(i, j)] } else { 0.0 });
+    Ok(Rig::new(rig.mass(), cut(rig.m_rb()), cut(rig.m_a()), cut(rig.d()), *rig.g())?)
+}
+
+/// Steady station keeping by linear algebra: ν = 0, η₃ held by the integral
+/// action, so ν_r = [−v_c; 0] and `G η + D ν_r = τ₆` with `τ₆ = T(z_t) τ₃`.
+/// The horizontal rows give τ₃, the heave/roll/pitch rows the offsets. Returns
+/// (roll from the thrust lever arm, roll from D, pitch from the lever arm,
+/// pitch from D) in rad; valid at ψ = 0 (body = NED current).
+fn steady_attitude(rig: &Rig, current_n: &Vector3<f64>, thrust: ThrustPoint) -> [f64; 4] {
+    let nu_r = Vector6::new(-current_n[0], -current_n[1], -current_n[2], 0.0, 0.0, 0.0);
+    let dnu = rig.d() * nu_r;
+    let tau6 = thrust.tau6(&Vector3::new(dnu[0], dnu[1], dnu[5]));
+    let g = rig.g();
+    [tau6[3] / g[(3, 3)], -dnu[3] / g[(3, 3)], tau6[4] / g[(4, 4)], -dnu[4] / g[(4, 4)]]
+}
+
+/// 2h: the 3-DOF PID (2d's design plus integral action) on the full 6-DOF rig
+/// in a 0.5 m/s current, with τ₃ applied through thrusters 10 m below CO, at
+/// CO, and on a rig whose horizontal/vertical couplings are cut. The simulated
+/// steady roll and pitch are held against the linear-algebra prediction, which
+/// also splits them into lever-arm and hydrodynamic-coupling parts. Control
+/// case: the decoupled rig with τ at CO must show no roll or pitch at all.
+fn check_2h() -> CheckResult {
+    let rig = Rig::builtin("exam2018")?;
+    let dof3 = rig.reduce_3dof();
+    let omega = [150.0, 180.0, 120.0].map(|t: f64| 2.0 * PI / t);
+    let gains = DpGains::pole_placement(&dof3.m, &dof3.d, omega, [1.0; 3])?.with_integral_rule(omega)?;
+    let current_n = Vector3::new(0.4, 0.3, 0.0);
+    let (h, duration) = (0.5, 6000.0);
+    let sim = |rig: Rig, thrust: ThrustPoint| -> Result<DpRun, Box<dyn std::error::Error>> {
+        let pid = DpPid::new(gains, [f64::INFINITY; 3], h)?;
+        let lp = DpLoop::new(rig, pid, current_n, thrust, Vector3::zeros(), Vector6::zeros());
+        Ok(run(lp, duration)?)
+    };
+    let thr = ThrustPoint::Depth(10.0);
+    let full = sim(rig.clone(), thr)?;
+    let at_co = sim(rig.clone(), ThrustPoint::Origin)?;
+    let lever_only = sim(decoupled(&rig)?, thr)?;
+    let nothing = sim(decoupled(&rig)?, ThrustPoint::Origin)?;
+
+    let pred = steady_attitude(&rig, &current_n, thr);
+    let (phi_pred, theta_pred) = (pred[0] + pred[1], pred[2] + pred[3]);
+    let (phi_sim, theta_sim) = (full.final_state[3], full.final_state[4]);
+    let pred_co = steady_attitude(&rig, &current_n, ThrustPoint::Origin);
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+    let pred_ok = rel(phi_sim, phi_pred) < 0.01
+        && rel(theta_sim, theta_pred) < 0.01
+        && rel(at_co.final_state[3], pred_co[1]) < 0.01
+        && rel(at_co.final_state[4], pred_co[3]) < 0.01;
+    let pos_err = (full.final_state[0].powi(2) + full.final_state[1].powi(2)).sqrt();
+    let control_zero = nothing.roll_max < 1e-12 && nothing.pitch_max < 1e-12;
+    let yes = full.roll_max > 1e-6 && full.pitch_max > 1e-6 && lever_only.roll_max > 1e-6;
+    let verdict = if pred_ok && control_zero && yes && pos_err < 0.05 { Verdict::Agrees } else { Verdict::Fails };
+    let deg = |x: f64| x.to_degrees();
+    Ok(Outcome::new(
+        verdict,
+        "Yes: the thrusters at z = 10 m turn tau_3 into roll (K = -sum F_y l_z) and pitch (M = F_x l_z) moments",
+        format!(
+            "yes, but small, and only partly for the guide's reason. PID on the 6-DOF rig in a 0.5 m/s current \
+             (thrust 10 m below CO): roll RMS {:.4} deg, max {:.4} deg; pitch RMS {:.4} deg, max {:.4} deg; \
+             steady roll {:.4} deg = {:.4} lever arm + {:.4} from the D sway-roll coupling (sim {:.4}), steady pitch \
+             {:.4} deg = {:.4} lever arm + {:.4} from D surge-pitch (sim {:.4}). With tau at CO the rig still \
+             rolls/pitches (max {:.4}/{:.4} deg) through the couplings in M and D; with the couplings cut only the \
+             lever arm acts (max {:.4}/{:.4} deg). Control: decoupled rig, tau at CO: max {:.1e}/{:.1e} deg",
+            deg(full.roll_rms),
+            deg(full.roll_max),
+            deg(full.pitch_rms),
+            deg(full.pitch_max),
+            deg(phi_pred),
+            deg(pred[0]),
+            deg(pred[1]),
+            deg(phi_sim),
+            deg(theta_pred),
+            deg(pred[2]),
+            deg(pred[3]),
+            deg(theta_sim),
+            deg(at_co.roll_max),
+            deg(at_co.pitch_max),
+            deg(lever_only.roll_max),
+            deg(lever_only.pitch_max),
+            deg(nothing.roll_max),
+            deg(nothing.pitch_max),
+        ),
+    )
+    .with("current_speed_mps", current_n.norm())
+    .with("roll_rms_deg", deg(full.roll_rms))
+    .with("roll_max_deg", deg(full.roll_max))
+    .with("pitch_rms_deg", deg(full.pitch_rms))
+    .with("pitch_max_deg", deg(full.pitch_max))
+    .with("roll_steady_pred_deg", deg(phi_pred))
+    .with("roll_steady_sim_deg", deg(phi_sim))
+    .with("roll_steady_lever_arm_deg", deg(pred[0]))
+    .with("roll_steady_D_coupling_deg", deg(pred[1]))
+    .with("pitch_steady_pred_deg", deg(theta_pred))
+    .with("pitch_steady_sim_deg", deg(theta_sim))
+    .with("pitch_steady_lever_arm_deg", deg(pred[2]))
+    .with("pitch_steady_D_coupling_deg", deg(pred[3]))
+    .with("tau_at_CO_roll_max_deg", deg(at_co.roll_max))
+    .with("tau_at_CO_pitch_max_deg", deg(at_co.pitch_max))
+    .with("couplings_cut_roll_max_deg", deg(lever_only.roll_max))
+    .with("couplings_cut_pitch_max_deg", deg(lever_only.pitch_max))
+    .with("control_cut_and_CO_roll_max_deg", deg(nothing.roll_max))
+    .with("final_position_error_m", pos_err))
 }

@@ -15,7 +15,6 @@ pub fn checks() -> Vec<Check> {
     ]
 }
 
-
 /// The exponential convergence rate of a sampled second-order error signal by
 /// Prony's method: any autonomous 2nd-order linear system sampled every `dt`
 /// obeys `e[k+2] = c₁ e[k+1] + c₀ e[k]`; (c₀, c₁) by least squares, the roots μ
