@@ -20,7 +20,7 @@ fn dp_poles_on_the_rig_at_any_heading() {
         let z = [0.8, 0.9, 0.7];
         let g = DpGains::pole_placement(&dof3.m, &dof3.d, w, z).unwrap();
         let designed: Vec<Complex<f64>> = (0..3).flat_map(|i| second_order_poles(w[i], z[i])).collect();
-        for psi0 in [0.0, 1.0472, -2.0, 3.1] {
+        for psi0 in [0.0, 60f64.to_radians(), -2.0, 3.1] {
             let eta_d = Vector3::new(3.0, -2.0, psi0);
             let f = |x: &SVector<f64, 6>| {
                 let tau = g.tau(&Vector3::new(x[0], x[1], x[2]), &Vector3::new(x[3], x[4], x[5]), &eta_d);
