@@ -11,7 +11,10 @@
 //! `M = z_t X`.
 
 use crate::{Recorder, Runner, SimError};
-use keel_control::{ControlError, dp::DpPid};
+use keel_control::{
+    ControlError,
+    dp::{DpGains, DpPid},
+};
 use keel_math::integrate::rk4_step;
 use keel_models::{error::ModelError, rig::Rig};
 use nalgebra::{SVector, Vector3, Vector6};
@@ -122,6 +125,94 @@ impl DpLoop {
     }
 }
 
+/// A station-keeping scenario as a (TOML/serde) configuration; every field
+/// has a default, so an empty file is the default scenario: the printed rig
+/// (`exam2018`) starting 5 m and 10° off its set-point in a 0.5 m/s current,
+/// PID of eq. (44)/(46) with natural periods 150/180/120 s, ζ = 1, thrust
+/// 10 m below CO.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Config {
+    /// Built-in rig dataset name (`exam2018` or `rig-full`).
+    pub rig: String,
+    /// Closed-loop natural periods in surge, sway, yaw (s); ω = 2π/T.
+    pub periods_s: [f64; 3],
+    /// Relative damping ratios in surge, sway, yaw.
+    pub zeta: [f64; 3],
+    /// Add integral action with `Ki = Kp diag(ω/10)`.
+    pub integral: bool,
+    /// Thrust limits |X|, |Y|, |N| (N, N, N·m); `inf` for none.
+    pub tau_max: [f64; 3],
+    /// NED current (m/s).
+    pub current_n: [f64; 3],
+    /// Depth of the thrusters below CO (m); 0 applies τ at CO.
+    pub thrust_depth_m: f64,
+    /// Set-point `[x, y, ψ]` (m, m, rad).
+    pub setpoint: [f64; 3],
+    /// Initial `η = [x, y, z, φ, θ, ψ]` (m, rad).
+    pub eta0: [f64; 6],
+    /// Sample time (s).
+    pub h: f64,
+    /// Duration (s).
+    pub duration: f64,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Self {
+            rig: "exam2018".into(),
+            periods_s: [150.0, 180.0, 120.0],
+            zeta: [1.0; 3],
+            integral: true,
+            tau_max: [f64::INFINITY; 3],
+            current_n: [0.4, 0.3, 0.0],
+            thrust_depth_m: 10.0,
+            setpoint: [0.0; 3],
+            eta0: [5.0, 5.0, 0.0, 0.0, 0.0, 10f64.to_radians()],
+            h: 0.5,
+            duration: 3000.0,
+        }
+    }
+}
+
+impl Config {
+    /// Builds the closed loop this configuration describes.
+    ///
+    /// # Errors
+    /// [`DpError::Model`] for an unknown rig or bad current, [`DpError::Control`]
+    /// for bad periods, damping, limits or sample time.
+    pub fn build(&self) -> Result<DpLoop, DpError> {
+        let rig = Rig::builtin(&self.rig)?;
+        let dof3 = rig.reduce_3dof();
+        let mut omega = [0.0; 3];
+        for (i, (w, t)) in omega.iter_mut().zip(self.periods_s).enumerate() {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(ControlError::NotPositive { what: format!("periods_s[{i}]"), value: t }.into());
+            }
+            *w = 2.0 * std::f64::consts::PI / t;
+        }
+        let mut gains = DpGains::pole_placement(&dof3.m, &dof3.d, omega, self.zeta)?;
+        if self.integral {
+            gains = gains.with_integral_rule(omega)?;
+        }
+        let pid = DpPid::new(gains, self.tau_max, self.h)?;
+        let thrust =
+            if self.thrust_depth_m == 0.0 { ThrustPoint::Origin } else { ThrustPoint::Depth(self.thrust_depth_m) };
+        let current = Vector3::from(self.current_n);
+        keel_math::validate::ensure_finite(&current, "current_n").map_err(ModelError::from)?;
+        Ok(DpLoop::new(rig, pid, current, thrust, Vector3::from(self.setpoint), Vector6::from(self.eta0)))
+    }
+}
+
+/// Builds and runs a [`Config`]; `progress(k, n)` is called every 100 steps.
+///
+/// # Errors
+/// As [`Config::build`] and [`run`].
+pub fn run_config(cfg: &Config, mut progress: impl FnMut(u64, u64)) -> Result<DpRun, DpError> {
+    let lp = cfg.build()?;
+    run_with_progress(lp, cfg.duration, &mut progress)
+}
+
 /// Summary of a station-keeping run.
 #[derive(Debug, Clone)]
 pub struct DpRun {
@@ -143,7 +234,11 @@ pub struct DpRun {
 ///
 /// # Errors
 /// [`DpError::Sim`] for a bad duration, [`DpError::Model`] if the rig fails.
-pub fn run(mut lp: DpLoop, duration: f64) -> Result<DpRun, DpError> {
+pub fn run(lp: DpLoop, duration: f64) -> Result<DpRun, DpError> {
+    run_with_progress(lp, duration, &mut |_, _| {})
+}
+
+fn run_with_progress(mut lp: DpLoop, duration: f64, progress: &mut dyn FnMut(u64, u64)) -> Result<DpRun, DpError> {
     let runner = Runner::new(lp.pid.h(), duration)?;
     let mut rec = Recorder::new(&[
         ("t", "s"),
@@ -158,7 +253,11 @@ pub fn run(mut lp: DpLoop, duration: f64) -> Result<DpRun, DpError> {
         ("N", "N m"),
     ]);
     let (mut s_roll, mut s_pitch, mut roll_max, mut pitch_max) = (0.0, 0.0, 0.0_f64, 0.0_f64);
+    let total = runner.steps() as u64;
     for k in 0..runner.steps() {
+        if k % 100 == 0 {
+            progress(k as u64, total);
+        }
         lp.step()?;
         let x = lp.state();
         let t = (k + 1) as f64 * runner.h();
@@ -169,6 +268,7 @@ pub fn run(mut lp: DpLoop, duration: f64) -> Result<DpRun, DpError> {
         roll_max = roll_max.max(x[3].abs());
         pitch_max = pitch_max.max(x[4].abs());
     }
+    progress(total, total);
     let n = runner.steps().max(1) as f64;
     Ok(DpRun {
         recorder: rec,
@@ -205,6 +305,21 @@ mod tests {
         assert!(x[0].abs() < 0.05 && x[1].abs() < 0.05 && x[5].abs() < 1e-4, "{x}");
         assert!(out.roll_max > 0.0 && out.pitch_max > 0.0);
         assert_eq!(out.recorder.len(), 6000);
+    }
+
+    #[test]
+    fn default_config_converges_and_bad_config_is_refused() {
+        let cfg: Config = toml::from_str("duration = 2500.0").unwrap();
+        let mut calls = 0;
+        let out = run_config(&cfg, |_, _| calls += 1).unwrap();
+        assert!(calls > 10);
+        let x = out.final_state;
+        assert!(x[0].abs() < 0.1 && x[1].abs() < 0.1 && x[5].abs() < 1e-3, "{x}");
+        let bad = Config { periods_s: [150.0, 0.0, 120.0], ..Config::default() };
+        assert!(matches!(bad.build(), Err(DpError::Control(ControlError::NotPositive { .. }))));
+        let bad = Config { rig: "nope".into(), ..Config::default() };
+        assert!(matches!(bad.build(), Err(DpError::Model(_))));
+        assert!(toml::from_str::<Config>("colour = 1").is_err());
     }
 
     #[test]
