@@ -1,7 +1,6 @@
-//! The adapters that put keel-sim's scenarios on the command line and in the
-//! report: parse the config, run the scenario, choose figures and summary
-//! numbers. The scenarios themselves live in `keel_sim`.
+//! `cargo xtask sim ins`: the INS/GNSS scenario of `keel_sim::ins`.
 
+use super::{diff, rms};
 use crate::config::ConfigFile;
 use crate::error::Error;
 use crate::plot::{Figure, MarkerShape};
@@ -25,15 +24,6 @@ impl Ins {
             ..InsScenario::default()
         }
     }
-}
-
-fn diff(a: &[f64], b: &[f64]) -> Vec<f64> {
-    a.iter().zip(b).map(|(a, b)| a - b).collect()
-}
-
-fn rms(v: impl Iterator<Item = f64>) -> f64 {
-    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
-    if n == 0 { f64::NAN } else { (s / n as f64).sqrt() }
 }
 
 impl Scenario for Ins {
