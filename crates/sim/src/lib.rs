@@ -26,9 +26,9 @@
 
 pub mod dp;
 pub mod ins;
-pub mod tracking;
 mod recorder;
 mod runner;
+pub mod tracking;
 
 pub use recorder::Recorder;
 pub use runner::Runner;

@@ -1,1 +1,643 @@
-//! A ship tracking an underwater vehicle by constant-bearing guidance (being built).
+//! A ship tracking a moving target (an underwater vehicle) by constant-bearing
+//! guidance: the closed loop of Problem 3c–3e.
+//!
+//! - Ship: first-order Nomoto yaw `ψ̇ = r`, `T ṙ + r = K δ` and surge
+//!   `m u̇ + d|u|u = τ` (eq. (59)–(61)), no sideslip (`v = 0`); the ground
+//!   velocity is `ṗⁿ = R(ψ)[u, 0]ᵀ + v_cⁿ` with an optional constant current
+//!   `v_cⁿ` (NED, m/s; zero by default, as the guide assumes).
+//! - Autopilots (discrete, sample time `h`, inputs held over the step): a
+//!   feedback-linearizing PI speed controller and a Nomoto PD heading
+//!   controller.
+//! - Guidance: constant bearing (eq. (68)) on the target, or on an aim point
+//!   offset from it (eq. (70)), rotated by the ship's heading or by the target's
+//!   course. The heading command is the desired course (`ψ_d = χ_d`) and the
+//!   speed command the desired speed (`u_d = U_d`); with current compensation
+//!   both are taken from the water-relative velocity `v_dⁿ − v_cⁿ` instead.
+//! - Target: a straight line, or a constant-rate turn, at constant speed.
+//!
+//! The plant is integrated by RK4 with the rudder and thrust held constant over
+//! each step; the target's motion is evaluated in closed form.
+//! [`TrackingConfig::default`] is the reference scenario used by `cargo xtask`
+//! and the integration tests, and can be read from TOML (every field optional).
+//! [`simulate_with`] takes any guidance law as a closure, so alternative laws
+//! are run in the very same loop.
+
+use crate::{Recorder, Runner, SimError};
+use keel_guidance::{ConstantBearing, GuidanceError, OffsetAim, OffsetFrame, RangeBearing, course};
+use keel_math::{integrate::rk4_step, ssa};
+use nalgebra::{SVector, Vector2};
+use serde::{Deserialize, Serialize};
+// STAND-IN: keel-models' ship module and keel-control's autopilots are not on main yet; the private
+// `standin` module below mirrors their API and is to be replaced by
+// `keel_models::ship::{Nomoto, Surge}` and `keel_control::{heading::HeadingPd, speed::SurgeSpeed}`.
+use standin::{HeadingPd, Nomoto, Surge, SurgeSpeed};
+
+/// Errors of the tracking scenario.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TrackingError {
+    /// The runner refused the timing.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// The guidance law refused its input or parameters.
+    #[error("guidance: {0}")]
+    Guidance(#[from] GuidanceError),
+    /// The ship model refused its parameters.
+    #[error("ship model: {0}")]
+    Model(String),
+    /// An autopilot refused its parameters.
+    #[error("autopilot: {0}")]
+    Control(String),
+    /// The simulated state became non-finite at time `t` (s).
+    #[error("the simulation diverged (non-finite state) at t = {0} s")]
+    Diverged(f64),
+}
+
+/// The ship's parameters (eq. (59)–(61)).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ShipConfig {
+    /// Nomoto time constant `T` (s).
+    pub nomoto_t: f64,
+    /// Nomoto gain `K` (1/s).
+    pub nomoto_k: f64,
+    /// Mass including added mass in surge `m` (kg).
+    pub mass: f64,
+    /// Quadratic surge damping `d` (kg/m).
+    pub drag: f64,
+}
+
+impl Default for ShipConfig {
+    fn default() -> Self {
+        Self { nomoto_t: 20.0, nomoto_k: 0.1, mass: 2.0e5, drag: 2.0e3 }
+    }
+}
+
+/// The autopilots' tuning.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AutopilotConfig {
+    /// Heading loop natural frequency `ω₀` (rad/s).
+    pub heading_omega: f64,
+    /// Heading loop relative damping `ζ`.
+    pub heading_zeta: f64,
+    /// Rudder limit `|δ| ≤ δ_max` (rad); `None` for no limit.
+    pub rudder_limit: Option<f64>,
+    /// Speed loop rate `λ` (rad/s), double pole at `−λ`.
+    pub speed_lambda: f64,
+    /// Thrust limit `|τ| ≤ τ_max` (N); `None` for no limit.
+    pub thrust_limit: Option<f64>,
+}
+
+impl Default for AutopilotConfig {
+    fn default() -> Self {
+        Self {
+            heading_omega: 0.1,
+            heading_zeta: 0.9,
+            rudder_limit: Some(35f64.to_radians()),
+            speed_lambda: 0.2,
+            thrust_limit: None,
+        }
+    }
+}
+
+/// Where the guidance aims.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AimKind {
+    /// At the target itself, `p̃ = p − p_t` (3c).
+    Target,
+    /// At `p_t + R(ψ) o`: the offset rotates with the ship's heading (eq. (70), 3d).
+    ShipHeadingOffset,
+    /// At `p_t + R(χ_t) o`: the offset rotates with the target's course.
+    TargetCourseOffset,
+}
+
+/// The guidance law's parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GuidanceConfig {
+    /// Maximum approach speed `U_a,max` (m/s).
+    pub u_a_max: f64,
+    /// Transient parameter `Δ` (m).
+    pub delta: f64,
+    /// Where to aim.
+    pub aim: AimKind,
+    /// The aim point offset `o` (m, x forward / y starboard of the rotating
+    /// frame); unused for [`AimKind::Target`].
+    pub offset: [f64; 2],
+    /// Whether to command the water-relative velocity `v_d − v_c` (needs the
+    /// current to be known); without it the current causes a crab angle.
+    pub compensate_current: bool,
+}
+
+impl Default for GuidanceConfig {
+    fn default() -> Self {
+        Self { u_a_max: 2.0, delta: 100.0, aim: AimKind::Target, offset: [100.0, 0.0], compensate_current: false }
+    }
+}
+
+/// The target's motion: constant speed on a straight line or a constant-rate turn.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TargetConfig {
+    /// Initial NED position (m).
+    pub position: [f64; 2],
+    /// Speed over ground `U_t` (m/s).
+    pub speed: f64,
+    /// Initial course `χ_t(0)` (rad).
+    pub course: f64,
+    /// Turn rate `χ̇_t` (rad/s); 0 for a straight line.
+    pub turn_rate: f64,
+}
+
+impl Default for TargetConfig {
+    fn default() -> Self {
+        Self { position: [600.0, -400.0], speed: 1.5, course: 45f64.to_radians(), turn_rate: 0.0 }
+    }
+}
+
+impl TargetConfig {
+    /// The target's NED position (m) and velocity (m/s) at time `t` (s), in
+    /// closed form.
+    pub fn state(&self, t: f64) -> (Vector2<f64>, Vector2<f64>) {
+        let chi = self.course + self.turn_rate * t;
+        let v = Vector2::new(chi.cos(), chi.sin()) * self.speed;
+        let p0 = Vector2::new(self.position[0], self.position[1]);
+        let dp = if self.turn_rate == 0.0 {
+            Vector2::new(self.course.cos(), self.course.sin()) * (self.speed * t)
+        } else {
+            let c = self.speed / self.turn_rate;
+            Vector2::new(chi.sin() - self.course.sin(), self.course.cos() - chi.cos()) * c
+        };
+        (p0 + dp, v)
+    }
+}
+
+/// The whole scenario. Every field has a default, so a TOML file needs to
+/// name only what it changes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrackingConfig {
+    /// Sample time of autopilots, guidance and recording (s).
+    pub h: f64,
+    /// Simulated duration (s).
+    pub duration: f64,
+    /// Ship model.
+    pub ship: ShipConfig,
+    /// Autopilots.
+    pub autopilot: AutopilotConfig,
+    /// Guidance.
+    pub guidance: GuidanceConfig,
+    /// Target motion.
+    pub target: TargetConfig,
+    /// Initial own NED position (m).
+    pub initial_position: [f64; 2],
+    /// Initial heading (rad).
+    pub initial_heading: f64,
+    /// Initial surge speed (m/s).
+    pub initial_speed: f64,
+    /// Constant ocean current in NED (m/s).
+    pub current: [f64; 2],
+}
+
+impl Default for TrackingConfig {
+    fn default() -> Self {
+        Self {
+            h: 0.1,
+            duration: 1500.0,
+            ship: ShipConfig::default(),
+            autopilot: AutopilotConfig::default(),
+            guidance: GuidanceConfig::default(),
+            target: TargetConfig::default(),
+            initial_position: [0.0, 0.0],
+            initial_heading: 0.0,
+            initial_speed: 2.0,
+            current: [0.0, 0.0],
+        }
+    }
+}
+
+/// What the guidance law sees at each sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation {
+    /// Time (s).
+    pub t: f64,
+    /// Own NED position (m).
+    pub p: Vector2<f64>,
+    /// Own heading (rad).
+    pub psi: f64,
+    /// Own yaw rate (rad/s).
+    pub r: f64,
+    /// Own surge speed through the water (m/s).
+    pub u: f64,
+    /// Target NED position (m).
+    pub p_t: Vector2<f64>,
+    /// Target NED velocity (m/s).
+    pub v_t: Vector2<f64>,
+    /// Range and bearing from ship to target, in the ship's body frame.
+    pub range_bearing: RangeBearing,
+    /// The ocean current in NED (m/s), as known to the guidance.
+    pub current: Vector2<f64>,
+}
+
+/// What a guidance law hands the autopilots.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Setpoint {
+    /// Desired heading `ψ_d` (rad).
+    pub psi_d: f64,
+    /// Desired surge speed `u_d ≥ 0` (m/s).
+    pub u_d: f64,
+}
+
+/// The configured constant-bearing law as a closure for [`simulate_with`]:
+/// aims per [`GuidanceConfig::aim`], sends `χ_d` (atan2) to the heading loop
+/// and `U_d` to the speed loop (from `v_d − v_c` when compensating current);
+/// holds the present heading when the desired velocity is zero.
+///
+/// # Errors
+/// [`TrackingError::Guidance`] for invalid `U_a,max`, `Δ` or offset.
+pub fn configured_law(
+    cfg: &GuidanceConfig,
+) -> Result<impl FnMut(&Observation) -> Result<Setpoint, GuidanceError> + use<>, TrackingError> {
+    let law = ConstantBearing::new(cfg.u_a_max, cfg.delta)?;
+    let offset = Vector2::new(cfg.offset[0], cfg.offset[1]);
+    let aim = match cfg.aim {
+        AimKind::Target => None,
+        AimKind::ShipHeadingOffset => Some(OffsetAim::new(offset, OffsetFrame::ShipHeading)?),
+        AimKind::TargetCourseOffset => Some(OffsetAim::new(offset, OffsetFrame::TargetCourse)?),
+    };
+    let compensate = cfg.compensate_current;
+    Ok(move |o: &Observation| {
+        let aim_point = match &aim {
+            None => o.p_t,
+            Some(a) => a.point(&o.p_t, &o.v_t, o.psi)?,
+        };
+        let cmd = law.track(&o.p, &aim_point, &o.v_t)?;
+        let through_water = if compensate { cmd.v_d - o.current } else { cmd.v_d };
+        Ok(Setpoint { psi_d: course(&through_water).unwrap_or(o.psi), u_d: through_water.norm() })
+    })
+}
+
+/// Summary numbers of one run. Relative positions are of the ship with respect
+/// to the target, resolved in the target's path frame (x along its velocity,
+/// y to its starboard).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackingSummary {
+    /// Range ‖p − p_t‖ at the end (m).
+    pub final_range: f64,
+    /// The time after which the range stays within 10 m (s), if it does.
+    pub time_within_10m: Option<f64>,
+    /// Course over ground minus target course at the end, wrapped (rad).
+    pub final_course_error: f64,
+    /// Heading minus target course at the end, wrapped (rad).
+    pub final_heading_error: f64,
+    /// Speed over ground minus target speed at the end (m/s).
+    pub final_speed_error: f64,
+    /// Relative position at the end, target path frame (m).
+    pub final_relative: [f64; 2],
+    /// Peak-to-peak spread of the relative position (largest of its two
+    /// components) over the last quarter of the run (m): ≈ 0 when settled.
+    pub tail_spread: f64,
+    /// Largest |ψ̇| over the last quarter of the run (rad/s).
+    pub tail_max_yaw_rate: f64,
+}
+
+/// The result of one run: the recording and its summary.
+#[derive(Debug, Clone)]
+pub struct TrackingRun {
+    /// Signals: `t, x, y, psi, r, u, x_t, y_t, chi_t, psi_d, u_d, delta, tau,
+    /// range, rel_along, rel_cross`.
+    pub recorder: Recorder,
+    /// Summary numbers.
+    pub summary: TrackingSummary,
+}
+
+/// Runs the scenario with the configured constant-bearing law.
+///
+/// # Errors
+/// [`TrackingError`] for invalid parameters or a diverging simulation.
+pub fn simulate(cfg: &TrackingConfig) -> Result<TrackingRun, TrackingError> {
+    simulate_with(cfg, configured_law(&cfg.guidance)?)
+}
+
+/// Runs the scenario with any guidance law `law(observation) → setpoint`.
+///
+/// # Errors
+/// [`TrackingError`] for invalid parameters, a guidance error, or a diverging
+/// simulation.
+pub fn simulate_with(
+    cfg: &TrackingConfig,
+    mut law: impl FnMut(&Observation) -> Result<Setpoint, GuidanceError>,
+) -> Result<TrackingRun, TrackingError> {
+    let runner = Runner::new(cfg.h, cfg.duration)?;
+    let h = runner.h();
+    let model = |e: &dyn std::fmt::Display| TrackingError::Model(e.to_string());
+    let ctrl = |e: &dyn std::fmt::Display| TrackingError::Control(e.to_string());
+    let nomoto = Nomoto::new(cfg.ship.nomoto_t, cfg.ship.nomoto_k).map_err(|e| model(&e))?;
+    let surge = Surge::new(cfg.ship.mass, cfg.ship.drag).map_err(|e| model(&e))?;
+    let ap = &cfg.autopilot;
+    let mut heading = HeadingPd::new(cfg.ship.nomoto_t, cfg.ship.nomoto_k, ap.heading_omega, ap.heading_zeta, h)
+        .map_err(|e| ctrl(&e))?;
+    if let Some(l) = ap.rudder_limit {
+        heading = heading.with_rudder_limit(l).map_err(|e| ctrl(&e))?;
+    }
+    let mut speed = SurgeSpeed::new(cfg.ship.mass, cfg.ship.drag, ap.speed_lambda, h).map_err(|e| ctrl(&e))?;
+    if let Some(l) = ap.thrust_limit {
+        speed = speed.with_limit(l).map_err(|e| ctrl(&e))?;
+    }
+    let v_c = Vector2::new(cfg.current[0], cfg.current[1]);
+    let names = [
+        ("t", "s"),
+        ("x", "m"),
+        ("y", "m"),
+        ("psi", "rad"),
+        ("r", "rad/s"),
+        ("u", "m/s"),
+        ("x_t", "m"),
+        ("y_t", "m"),
+        ("chi_t", "rad"),
+        ("psi_d", "rad"),
+        ("u_d", "m/s"),
+        ("delta", "rad"),
+        ("tau", "N"),
+        ("range", "m"),
+        ("rel_along", "m"),
+        ("rel_cross", "m"),
+    ];
+    let mut rec = Recorder::new(&names);
+    // State [x, y, ψ, r, u].
+    let x0 = SVector::<f64, 5>::new(
+        cfg.initial_position[0],
+        cfg.initial_position[1],
+        cfg.initial_heading,
+        0.0,
+        cfg.initial_speed,
+    );
+    let mut failure: Option<TrackingError> = None;
+    let x_end = runner.run(x0, |_k, t, x| {
+        if failure.is_some() {
+            return;
+        }
+        if x.iter().any(|v| !v.is_finite()) {
+            failure = Some(TrackingError::Diverged(t));
+            return;
+        }
+        let p = Vector2::new(x[0], x[1]);
+        let (p_t, v_t) = cfg.target.state(t);
+        let obs = match RangeBearing::measure(&p, x[2], &p_t) {
+            Ok(range_bearing) => {
+                Observation { t, p, psi: x[2], r: x[3], u: x[4], p_t, v_t, range_bearing, current: v_c }
+            }
+            Err(e) => {
+                failure = Some(e.into());
+                return;
+            }
+        };
+        let sp = match law(&obs) {
+            Ok(sp) => sp,
+            Err(e) => {
+                failure = Some(e.into());
+                return;
+            }
+        };
+        let delta = heading.update(x[2], x[3], sp.psi_d, 0.0);
+        let tau = speed.update(x[4], sp.u_d, 0.0);
+        let chi_t = course(&v_t).unwrap_or(cfg.target.course);
+        let rel = keel_math::rotation::yaw2(chi_t).transpose() * (p - p_t);
+        let row = [
+            t,
+            x[0],
+            x[1],
+            x[2],
+            x[3],
+            x[4],
+            p_t.x,
+            p_t.y,
+            chi_t,
+            sp.psi_d,
+            sp.u_d,
+            delta,
+            tau,
+            (p - p_t).norm(),
+            rel.x,
+            rel.y,
+        ];
+        if let Err(e) = rec.push(&row) {
+            failure = Some(e.into());
+            return;
+        }
+        let f = |_t: f64, s: &SVector<f64, 5>| {
+            let (sn, cs) = s[2].sin_cos();
+            SVector::<f64, 5>::new(
+                s[4] * cs + v_c.x,
+                s[4] * sn + v_c.y,
+                s[3],
+                nomoto.r_dot(s[3], delta),
+                surge.u_dot(s[4], tau),
+            )
+        };
+        *x = rk4_step(f, t, x, h);
+    });
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    let t_end = runner.duration();
+    if x_end.iter().any(|v| !v.is_finite()) {
+        return Err(TrackingError::Diverged(t_end));
+    }
+    let summary = summarize(cfg, &rec, &x_end, t_end, v_c);
+    Ok(TrackingRun { recorder: rec, summary })
+}
+
+fn summarize(
+    cfg: &TrackingConfig,
+    rec: &Recorder,
+    x: &SVector<f64, 5>,
+    t_end: f64,
+    v_c: Vector2<f64>,
+) -> TrackingSummary {
+    let p = Vector2::new(x[0], x[1]);
+    let (p_t, v_t) = cfg.target.state(t_end);
+    let chi_t = course(&v_t).unwrap_or(cfg.target.course);
+    let v_ground = Vector2::new(x[2].cos(), x[2].sin()) * x[4] + v_c;
+    let rel = keel_math::rotation::yaw2(chi_t).transpose() * (p - p_t);
+    let col = |n: &str| rec.column(n).unwrap_or(&[]);
+    let (t, range) = (col("t"), col("range"));
+    let last_far = range.iter().rposition(|r| *r > 10.0);
+    let time_within_10m = match last_far {
+        None => Some(0.0),
+        Some(i) if i + 1 < t.len() => Some(t[i + 1]),
+        Some(_) => None,
+    };
+    let tail = rec.len() - rec.len() / 4;
+    let spread = |c: &[f64]| {
+        let s = &c[tail.min(c.len())..];
+        s.iter().copied().fold(f64::NEG_INFINITY, f64::max) - s.iter().copied().fold(f64::INFINITY, f64::min)
+    };
+    let tail_spread = spread(col("rel_along")).max(spread(col("rel_cross"))).max(0.0);
+    let tail_max_yaw_rate = col("r")[tail.min(rec.len())..].iter().fold(0.0_f64, |m, r| m.max(r.abs()));
+    TrackingSummary {
+        final_range: (p - p_t).norm(),
+        time_within_10m,
+        final_course_error: course(&v_ground).map_or(f64::NAN, |c| ssa(c - chi_t)),
+        final_heading_error: ssa(x[2] - chi_t),
+        final_speed_error: v_ground.norm() - cfg.target.speed,
+        final_relative: [rel.x, rel.y],
+        tail_spread,
+        tail_max_yaw_rate,
+    }
+}
+
+/// STAND-IN for keel-models' Nomoto/surge models and keel-control's autopilots (same API), until
+/// those crates are merged into main. Not public.
+mod standin {
+    use keel_math::{sat, ssa};
+
+    fn positive(what: &str, v: f64) -> Result<(), String> {
+        if v.is_finite() && v > 0.0 { Ok(()) } else { Err(format!("{what} = {v} must be finite and positive")) }
+    }
+
+    /// `T ṙ + r = K δ` (eq. (60)).
+    #[derive(Debug, Clone, Copy)]
+    pub struct Nomoto {
+        t: f64,
+        k: f64,
+    }
+    impl Nomoto {
+        pub fn new(t: f64, k: f64) -> Result<Self, String> {
+            positive("Nomoto T", t)?;
+            positive("Nomoto K", k)?;
+            Ok(Self { t, k })
+        }
+        pub fn r_dot(&self, r: f64, delta: f64) -> f64 {
+            (self.k * delta - r) / self.t
+        }
+    }
+
+    /// `m u̇ + d|u|u = τ` (eq. (61)).
+    #[derive(Debug, Clone, Copy)]
+    pub struct Surge {
+        m: f64,
+        d: f64,
+    }
+    impl Surge {
+        pub fn new(m: f64, d: f64) -> Result<Self, String> {
+            positive("surge mass m", m)?;
+            positive("surge damping d", d)?;
+            Ok(Self { m, d })
+        }
+        pub fn u_dot(&self, u: f64, tau: f64) -> f64 {
+            (tau - self.d * u.abs() * u) / self.m
+        }
+    }
+
+    /// Nomoto PD: `δ = −Kp ssa(ψ − ψ_d) − Kd (r − r_d)`, `Kp = ω²T/K`, `Kd = (2ζωT − 1)/K`.
+    #[derive(Debug, Clone, Copy)]
+    pub struct HeadingPd {
+        kp: f64,
+        kd: f64,
+        delta_max: f64,
+    }
+    impl HeadingPd {
+        pub fn new(t: f64, k: f64, omega0: f64, zeta: f64, h: f64) -> Result<Self, String> {
+            for (w, v) in [("T", t), ("K", k), ("omega0", omega0), ("zeta", zeta), ("h", h)] {
+                positive(w, v)?;
+            }
+            Ok(Self { kp: omega0 * omega0 * t / k, kd: (2.0 * zeta * omega0 * t - 1.0) / k, delta_max: f64::INFINITY })
+        }
+        pub fn with_rudder_limit(self, delta_max: f64) -> Result<Self, String> {
+            positive("delta_max", delta_max)?;
+            Ok(Self { delta_max, ..self })
+        }
+        pub fn update(&mut self, psi: f64, r: f64, psi_d: f64, r_d: f64) -> f64 {
+            sat(-self.kp * ssa(psi - psi_d) - self.kd * (r - r_d), self.delta_max)
+        }
+    }
+
+    /// Feedback-linearizing PI: `τ = m(u̇_d − 2λ ũ − λ² ∫ũ) + d|u|u`.
+    #[derive(Debug, Clone, Copy)]
+    pub struct SurgeSpeed {
+        m: f64,
+        d: f64,
+        lambda: f64,
+        h: f64,
+        tau_max: f64,
+        z: f64,
+    }
+    impl SurgeSpeed {
+        pub fn new(m: f64, d: f64, lambda: f64, h: f64) -> Result<Self, String> {
+            positive("m", m)?;
+            positive("lambda", lambda)?;
+            positive("h", h)?;
+            Ok(Self { m, d, lambda, h, tau_max: f64::INFINITY, z: 0.0 })
+        }
+        pub fn with_limit(self, tau_max: f64) -> Result<Self, String> {
+            positive("tau_max", tau_max)?;
+            Ok(Self { tau_max, ..self })
+        }
+        pub fn update(&mut self, u: f64, u_d: f64, u_d_dot: f64) -> f64 {
+            let e = u - u_d;
+            let tau = |z: f64| {
+                self.m * (u_d_dot - 2.0 * self.lambda * e - self.lambda * self.lambda * z) + self.d * u.abs() * u
+            };
+            let z_new = self.z + self.h * e;
+            let over = |t: f64| (t.abs() - self.tau_max).max(0.0);
+            let out = if over(tau(z_new)) <= over(tau(self.z)) {
+                self.z = z_new;
+                tau(z_new)
+            } else {
+                tau(self.z)
+            };
+            sat(out, self.tau_max)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn target_turn_closed_form_matches_integration() {
+        let tc = TargetConfig { position: [10.0, -5.0], speed: 2.0, course: 0.4, turn_rate: 0.01 };
+        let mut p = Vector2::new(10.0, -5.0);
+        let n = 10000;
+        let h = 0.01;
+        for k in 0..n {
+            // midpoint rule on the velocity
+            let (_, v) = tc.state((k as f64 + 0.5) * h);
+            p += v * h;
+        }
+        let (pe, _) = tc.state(n as f64 * h);
+        assert!((p - pe).norm() < 1e-6, "{}", (p - pe).norm());
+        let straight = TargetConfig { turn_rate: 0.0, ..tc };
+        let (ps, vs) = straight.state(10.0);
+        assert!((ps - Vector2::new(10.0, -5.0) - vs * 10.0).norm() < 1e-12);
+    }
+
+    #[test]
+    fn default_config_round_trips_through_toml() {
+        let cfg = TrackingConfig::default();
+        let text = toml::to_string(&cfg).unwrap();
+        let back: TrackingConfig = toml::from_str(&text).unwrap();
+        assert_eq!(back, cfg);
+        let partial: TrackingConfig =
+            toml::from_str("duration = 10.0\n[guidance]\naim = \"ship_heading_offset\"\n").unwrap();
+        assert_eq!(partial.duration, 10.0);
+        assert_eq!(partial.guidance.aim, AimKind::ShipHeadingOffset);
+        assert_eq!(partial.ship, ShipConfig::default());
+        assert!(toml::from_str::<TrackingConfig>("nonsense = 1").is_err());
+    }
+
+    #[test]
+    fn rejects_bad_parameters() {
+        let mut cfg = TrackingConfig::default();
+        cfg.guidance.delta = 0.0;
+        assert!(matches!(simulate(&cfg), Err(TrackingError::Guidance(_))));
+        let mut cfg = TrackingConfig::default();
+        cfg.ship.nomoto_t = -1.0;
+        assert!(matches!(simulate(&cfg), Err(TrackingError::Model(_))));
+        let cfg = TrackingConfig { h: 0.0, ..TrackingConfig::default() };
+        assert!(matches!(simulate(&cfg), Err(TrackingError::Sim(_))));
+    }
+}
