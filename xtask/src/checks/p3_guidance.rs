@@ -92,6 +92,14 @@ fn check_3c() -> CheckResult {
     let slow_ratio = 2.0 * slow.autopilot.heading_zeta * slow.autopilot.heading_omega
         / (slow.guidance.u_a_max / slow.guidance.delta);
 
+    // The guide's stated assumption "no current": what a 0.5 m/s current does, and the fix.
+    let mut cur = base;
+    cur.current = [0.3, -0.4];
+    cur.duration = 2000.0;
+    let sc = simulate(&cur)?.summary;
+    cur.guidance.compensate_current = true;
+    let scc = simulate(&cur)?.summary;
+
     let converged = max_range < 0.01 && max_t10 < 1000.0 && max_course_err < 0.01 && max_speed_err < 1e-3;
     let geometry_erratum = (wrong_frac - 0.5).abs() < 0.01 && (max_err_deg - 180.0).abs() < 1e-6;
     let controls_fail = guide_diverged >= 3 && ss.final_range > 10.0 && slow_ratio < 1.0;
@@ -110,10 +118,14 @@ fn check_3c() -> CheckResult {
              within 10 m after <= {max_t10:.0} s, course error <= {max_course_err:.1e} deg, speed error <= {max_speed_err:.1e} m/s); \
              a target on a 0.005 rad/s turn is followed with a steady lag of {:.1} m. Control cases: with the guide's arctan \
              {guide_diverged}/8 runs never reach the target (final range up to {guide_max_range:.0} m); a heading loop with \
-             2*zeta*omega0 = {slow_ratio:.2} x U_max/Delta loses it (final range {:.0} m) — stability needs 2*zeta*omega0 > U_max/Delta",
+             2*zeta*omega0 = {slow_ratio:.2} x U_max/Delta loses it (final range {:.0} m) — stability needs 2*zeta*omega0 > U_max/Delta. \
+             Outside the guide's no-current assumption, a 0.5 m/s current leaves a standing miss of {:.1} m with \
+             psi_d = chi_d; commanding the water-relative velocity v_d - v_c removes it ({:.1e} m)",
             100.0 * wrong_frac,
             st.final_range,
-            ss.final_range
+            ss.final_range,
+            sc.final_range,
+            scc.final_range
         ),
     )
     .with("guide_arctan_wrong_fraction", wrong_frac)
@@ -126,7 +138,9 @@ fn check_3c() -> CheckResult {
     .with("turning_target_final_range_m", st.final_range)
     .with("control_guide_arctan_runs_not_converged", guide_diverged as f64)
     .with("control_guide_arctan_max_final_range_m", guide_max_range)
-    .with("control_slow_heading_final_range_m", ss.final_range))
+    .with("control_slow_heading_final_range_m", ss.final_range)
+    .with("current_0p5_uncompensated_final_range_m", sc.final_range)
+    .with("current_0p5_compensated_final_range_m", scc.final_range))
 }
 
 /// The linearization of the offset-aim loop about "L ahead of the target, on its
