@@ -8,7 +8,7 @@ use nalgebra::Vector2;
 
 /// The course (direction) of a horizontal NED velocity `v = [v_N, v_E]ᵀ` (m/s):
 /// `χ = atan2(v_E, v_N)` wrapped to `[−π, π)` (rad), or `None` for the zero
-/// vector, whose direction is undefined.
+/// vector, whose direction is undefined, and for a non-finite one.
 ///
 /// Quadrant-correct: `U [cos χ, sin χ]ᵀ = v` with `U = ‖v‖` for every nonzero
 /// `v`. The one-argument `arctan(v_E / v_N)` is not: it is off by π whenever

@@ -289,7 +289,8 @@ fn check_3d() -> CheckResult {
              {} runs and the criterion predicts every one of the {} clear-cut runs ({} marginal); otherwise the ship orbits \
              the target at {:.0}-{:.0} m and never settles. Example U_t = 1.5, U_max = 2: Delta = 300 m (g = 0.44) settles \
              at ({:.1}, {:.1}) m in the target frame; Delta = 100 m (g = 1.33) keeps circling (spread {:.0} m). A target at \
-             rest has no 'same course': the ship circles it at {:.0}-{:.0} m instead of stopping at 100 m. An aim point \
+             rest has no 'same course' but a whole circle of equilibria (100 m off, target dead astern, any heading), \
+             none of them attracting: from 3 starts the ship ends circling the target at {:.0}-{:.0} m. An aim point \
              rotated by the TARGET's course R(chi_t) removes the feedback (g = 0): settles in {}/{} runs, all predicted by \
              2 zeta w > U_max/Delta, including Delta = 100 m at ({:.1}, {:.1}) m",
             ship.runs,
