@@ -25,12 +25,12 @@
 use crate::{Recorder, Runner, SimError};
 use keel_guidance::{ConstantBearing, GuidanceError, OffsetAim, OffsetFrame, RangeBearing, course};
 use keel_math::{integrate::rk4_step, ssa};
+use keel_models::ship::{Nomoto, Surge};
 use nalgebra::{SVector, Vector2};
 use serde::{Deserialize, Serialize};
-// STAND-IN: keel-models' ship module and keel-control's autopilots are not on main yet; the private
-// `standin` module below mirrors their API and is to be replaced by
-// `keel_models::ship::{Nomoto, Surge}` and `keel_control::{heading::HeadingPd, speed::SurgeSpeed}`.
-use standin::{HeadingPd, Nomoto, Surge, SurgeSpeed};
+// STAND-IN: keel-control's autopilots are not on main yet; the private `standin` module below mirrors
+// their API and is to be replaced by `keel_control::{heading::HeadingPd, speed::SurgeSpeed}`.
+use standin::{HeadingPd, SurgeSpeed};
 
 /// Errors of the tracking scenario.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -488,47 +488,13 @@ fn summarize(
     }
 }
 
-/// STAND-IN for keel-models' Nomoto/surge models and keel-control's autopilots (same API), until
-/// those crates are merged into main. Not public.
+/// STAND-IN for keel-control's heading and speed autopilots (same API), until keel-control is
+/// merged into main. Not public.
 mod standin {
     use keel_math::{sat, ssa};
 
     fn positive(what: &str, v: f64) -> Result<(), String> {
         if v.is_finite() && v > 0.0 { Ok(()) } else { Err(format!("{what} = {v} must be finite and positive")) }
-    }
-
-    /// `T ṙ + r = K δ` (eq. (60)).
-    #[derive(Debug, Clone, Copy)]
-    pub struct Nomoto {
-        t: f64,
-        k: f64,
-    }
-    impl Nomoto {
-        pub fn new(t: f64, k: f64) -> Result<Self, String> {
-            positive("Nomoto T", t)?;
-            positive("Nomoto K", k)?;
-            Ok(Self { t, k })
-        }
-        pub fn r_dot(&self, r: f64, delta: f64) -> f64 {
-            (self.k * delta - r) / self.t
-        }
-    }
-
-    /// `m u̇ + d|u|u = τ` (eq. (61)).
-    #[derive(Debug, Clone, Copy)]
-    pub struct Surge {
-        m: f64,
-        d: f64,
-    }
-    impl Surge {
-        pub fn new(m: f64, d: f64) -> Result<Self, String> {
-            positive("surge mass m", m)?;
-            positive("surge damping d", d)?;
-            Ok(Self { m, d })
-        }
-        pub fn u_dot(&self, u: f64, tau: f64) -> f64 {
-            (tau - self.d * u.abs() * u) / self.m
-        }
     }
 
     /// Nomoto PD: `δ = −Kp ssa(ψ − ψ_d) − Kd (r − r_d)`, `Kp = ω²T/K`, `Kd = (2ζωT − 1)/K`.
