@@ -23,14 +23,12 @@
 //! are run in the very same loop.
 
 use crate::{Recorder, Runner, SimError};
+use keel_control::{heading::HeadingPd, speed::SurgeSpeed};
 use keel_guidance::{ConstantBearing, GuidanceError, OffsetAim, OffsetFrame, RangeBearing, course};
 use keel_math::{integrate::rk4_step, ssa};
 use keel_models::ship::{Nomoto, Surge};
 use nalgebra::{SVector, Vector2};
 use serde::{Deserialize, Serialize};
-// STAND-IN: keel-control's autopilots are not on main yet; the private `standin` module below mirrors
-// their API and is to be replaced by `keel_control::{heading::HeadingPd, speed::SurgeSpeed}`.
-use standin::{HeadingPd, SurgeSpeed};
 
 /// Errors of the tracking scenario.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -485,77 +483,6 @@ fn summarize(
         final_relative: [rel.x, rel.y],
         tail_spread,
         tail_max_yaw_rate,
-    }
-}
-
-/// STAND-IN for keel-control's heading and speed autopilots (same API), until keel-control is
-/// merged into main. Not public.
-mod standin {
-    use keel_math::{sat, ssa};
-
-    fn positive(what: &str, v: f64) -> Result<(), String> {
-        if v.is_finite() && v > 0.0 { Ok(()) } else { Err(format!("{what} = {v} must be finite and positive")) }
-    }
-
-    /// Nomoto PD: `δ = −Kp ssa(ψ − ψ_d) − Kd (r − r_d)`, `Kp = ω²T/K`, `Kd = (2ζωT − 1)/K`.
-    #[derive(Debug, Clone, Copy)]
-    pub struct HeadingPd {
-        kp: f64,
-        kd: f64,
-        delta_max: f64,
-    }
-    impl HeadingPd {
-        pub fn new(t: f64, k: f64, omega0: f64, zeta: f64, h: f64) -> Result<Self, String> {
-            for (w, v) in [("T", t), ("K", k), ("omega0", omega0), ("zeta", zeta), ("h", h)] {
-                positive(w, v)?;
-            }
-            Ok(Self { kp: omega0 * omega0 * t / k, kd: (2.0 * zeta * omega0 * t - 1.0) / k, delta_max: f64::INFINITY })
-        }
-        pub fn with_rudder_limit(self, delta_max: f64) -> Result<Self, String> {
-            positive("delta_max", delta_max)?;
-            Ok(Self { delta_max, ..self })
-        }
-        pub fn update(&mut self, psi: f64, r: f64, psi_d: f64, r_d: f64) -> f64 {
-            sat(-self.kp * ssa(psi - psi_d) - self.kd * (r - r_d), self.delta_max)
-        }
-    }
-
-    /// Feedback-linearizing PI: `τ = m(u̇_d − 2λ ũ − λ² ∫ũ) + d|u|u`.
-    #[derive(Debug, Clone, Copy)]
-    pub struct SurgeSpeed {
-        m: f64,
-        d: f64,
-        lambda: f64,
-        h: f64,
-        tau_max: f64,
-        z: f64,
-    }
-    impl SurgeSpeed {
-        pub fn new(m: f64, d: f64, lambda: f64, h: f64) -> Result<Self, String> {
-            positive("m", m)?;
-            positive("lambda", lambda)?;
-            positive("h", h)?;
-            Ok(Self { m, d, lambda, h, tau_max: f64::INFINITY, z: 0.0 })
-        }
-        pub fn with_limit(self, tau_max: f64) -> Result<Self, String> {
-            positive("tau_max", tau_max)?;
-            Ok(Self { tau_max, ..self })
-        }
-        pub fn update(&mut self, u: f64, u_d: f64, u_d_dot: f64) -> f64 {
-            let e = u - u_d;
-            let tau = |z: f64| {
-                self.m * (u_d_dot - 2.0 * self.lambda * e - self.lambda * self.lambda * z) + self.d * u.abs() * u
-            };
-            let z_new = self.z + self.h * e;
-            let over = |t: f64| (t.abs() - self.tau_max).max(0.0);
-            let out = if over(tau(z_new)) <= over(tau(self.z)) {
-                self.z = z_new;
-                tau(z_new)
-            } else {
-                tau(self.z)
-            };
-            sat(out, self.tau_max)
-        }
     }
 }
 
