@@ -414,8 +414,10 @@ mod tests {
     }
 
     fn toy_sections(root: &Path) -> Vec<Section> {
+        // The toy plus the scenarios not built yet (running the real ones is
+        // the scenarios' own tests' job, and too slow here).
         let mut s = vec![run_scenario(&Toy, root)];
-        s.extend(scenario::registry().iter().map(|s| run_scenario(*s, root)));
+        s.extend(scenario::registry().iter().filter(|s| !s.available()).map(|s| run_scenario(*s, root)));
         s
     }
 

@@ -89,7 +89,7 @@ impl Scenario for Ins {
                 .summary("position error max during the outage", max_out, "m")
                 .summary(
                     "position error at the end of the outage",
-                    in_window(b - 1.0, b).last().unwrap_or(f64::NAN),
+                    in_window(b - 1.0, b).next_back().unwrap_or(f64::NAN),
                     "m",
                 )
                 .summary("position error RMS from 30 s after the outage", rms(in_window(b + 30.0, f64::INFINITY)), "m");

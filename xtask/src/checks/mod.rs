@@ -54,11 +54,6 @@ pub struct Outcome {
 }
 
 impl Outcome {
-    /// A check that is not built yet.
-    pub fn pending(guide: &str) -> Self {
-        Self { guide: guide.into(), keel: "not built yet".into(), verdict: Verdict::Pending, evidence: Vec::new() }
-    }
-
     /// A new outcome with no evidence yet.
     pub fn new(verdict: Verdict, guide: impl Into<String>, keel: impl Into<String>) -> Self {
         Self { guide: guide.into(), keel: keel.into(), verdict, evidence: Vec::new() }
