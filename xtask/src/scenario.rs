@@ -132,7 +132,7 @@ impl Scenario for NotBuilt {
 static SCENARIOS: [&dyn Scenario; 3] = [
     &NotBuilt { name: "dp", about: "DP station keeping of the rig in a current with four azimuth thrusters" },
     &crate::adapters::Ins,
-    &NotBuilt { name: "tracking", about: "the ship tracks the underwater vehicle by constant-bearing guidance" },
+    &crate::adapters::Tracking,
 ];
 
 /// Every scenario.

@@ -3,8 +3,10 @@
 //! numbers. The scenarios themselves live in `keel_sim`; one file per scenario.
 
 mod ins;
+mod tracking;
 
 pub use ins::Ins;
+pub use tracking::Tracking;
 
 /// Element-wise `a − b`.
 pub fn diff(a: &[f64], b: &[f64]) -> Vec<f64> {
