@@ -1,5 +1,6 @@
 //! One DP closed-loop sample: the PID law (eq. (44), anti-windup) plus one
-//! forward-Euler step of the 3-DOF rig model with a precomputed M3⁻¹.
+//! forward-Euler step of the 3-DOF rig model with a precomputed M3⁻¹ (the full
+//! 6-DOF loop through the thrusters is `dp_closed_loop_step` in keel-sim).
 #![allow(clippy::unwrap_used)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -19,7 +20,7 @@ fn bench(c: &mut Criterion) {
         let (eta, nu, eta_d) = (Vector3::new(1.0, -2.0, 0.3), Vector3::new(0.1, 0.0, 0.001), Vector3::zeros());
         b.iter(|| black_box(g.tau(black_box(&eta), black_box(&nu), black_box(&eta_d))))
     });
-    c.bench_function("dp_closed_loop_step", |b| {
+    c.bench_function("dp_pid_3dof_step", |b| {
         let mut pid = DpPid::new(g, [3e5, 3e5, 3e8], h).unwrap();
         let (mut eta, mut nu) = (Vector3::new(5.0, -5.0, 0.2), Vector3::zeros());
         let zero = Vector3::zeros();
