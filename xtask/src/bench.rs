@@ -34,7 +34,7 @@ pub fn run(filter: Option<&str>) -> Result<Vec<BenchResult>, String> {
     }
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let mut cmd = Command::new(cargo);
-    cmd.current_dir(&root).args(["bench", "--workspace", "--benches", "--quiet", "--"]);
+    cmd.current_dir(&root).args(["bench", "--workspace", "--bench", "*", "--quiet", "--"]);
     if let Some(f) = filter {
         cmd.arg(f);
     }
