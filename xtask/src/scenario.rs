@@ -130,7 +130,7 @@ impl Scenario for NotBuilt {
 /// Every scenario, in command-line order. Wire one in by replacing its
 /// `NotBuilt` entry with the adapter (`&Dp`).
 static SCENARIOS: [&dyn Scenario; 3] = [
-    &NotBuilt { name: "dp", about: "DP station keeping of the rig in a current with four azimuth thrusters" },
+    &crate::adapters::Dp,
     &crate::adapters::Ins,
     &NotBuilt { name: "tracking", about: "the ship tracks the underwater vehicle by constant-bearing guidance" },
 ];

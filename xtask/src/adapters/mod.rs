@@ -2,8 +2,10 @@
 //! report: parse the config, run the scenario, choose figures and summary
 //! numbers. The scenarios themselves live in `keel_sim`; one file per scenario.
 
+mod dp;
 mod ins;
 
+pub use dp::Dp;
 pub use ins::Ins;
 
 /// Element-wise `a − b`.
