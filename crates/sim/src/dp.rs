@@ -1004,6 +1004,44 @@ mod tests {
     }
 
     #[test]
+    fn drive_reproduces_the_demand_and_its_lever_arm() {
+        let mut d = ThrusterDrive::new(ThrusterLayout::exam2018(), AllocatorKind::PseudoInverse, None).unwrap();
+        let tau = Vector3::new(3e5, -2e5, 1e7);
+        let settle = |d: &mut ThrusterDrive| (0..200).map(|_| d.apply(&tau, 0.5).unwrap()).last().unwrap();
+        for failed in [false, true] {
+            if failed {
+                d.fail(0).unwrap();
+            }
+            let t6 = settle(&mut d);
+            let err = (Vector3::new(t6[0], t6[1], t6[5]) - tau).component_div(&Vector3::new(1e5, 1e5, 1e7));
+            assert!(err.norm() < 1e-9, "failed {failed}: {t6}");
+            // All thrusters 10 m below CO: K = −z Y, M = z X, no heave force.
+            assert!((t6[3] + 10.0 * tau[1]).abs() < 1e-3 && (t6[4] - 10.0 * tau[0]).abs() < 1e-3 && t6[2] == 0.0);
+        }
+        assert_eq!(d.actual()[0].0, 0.0);
+        assert_eq!(d.failed(), [true, false, false, false]);
+        assert!(d.fail(4).is_err());
+    }
+
+    #[test]
+    fn thruster_config_errors_name_the_key() {
+        let key = |c: ThrusterConfig| match c.build() {
+            Err(DpError::Config { key, .. }) => key,
+            other => panic!("{other:?}"),
+        };
+        let d = ThrusterConfig::default();
+        assert_eq!(
+            key(ThrusterConfig { failure: Some(Failure { time: 1.0, thruster: 0 }), ..d.clone() }),
+            "failure.thruster"
+        );
+        assert_eq!(key(ThrusterConfig { lag_s: -1.0, ..d.clone() }), "lag_s");
+        assert_eq!(key(ThrusterConfig { reference_periods_s: [1.0, 0.0, 1.0], ..d.clone() }), "reference_periods_s[1]");
+        let sp = vec![SetpointChange { time: f64::NAN, setpoint: [0.0; 3] }];
+        assert_eq!(key(ThrusterConfig { setpoints: sp, ..d.clone() }), "setpoints[0].time");
+        assert_eq!(key(ThrusterConfig { rig: "nope".into(), ..d }), "rig");
+    }
+
+    #[test]
     fn thrust_point_lever_arm() {
         let t = ThrustPoint::Depth(10.0).tau6(&Vector3::new(1.0, 2.0, 3.0));
         assert_eq!(t, Vector6::new(1.0, 2.0, 0.0, -20.0, 10.0, 3.0));
