@@ -4,9 +4,11 @@
 
 mod dp;
 mod ins;
+mod tracking;
 
 pub use dp::Dp;
 pub use ins::Ins;
+pub use tracking::Tracking;
 
 /// Element-wise `a − b`.
 pub fn diff(a: &[f64], b: &[f64]) -> Vec<f64> {
