@@ -129,11 +129,7 @@ impl Scenario for NotBuilt {
 
 /// Every scenario, in command-line order. Wire one in by replacing its
 /// `NotBuilt` entry with the adapter (`&Dp`).
-static SCENARIOS: [&dyn Scenario; 3] = [
-    &crate::adapters::Dp,
-    &crate::adapters::Ins,
-    &crate::adapters::Tracking,
-];
+static SCENARIOS: [&dyn Scenario; 3] = [&crate::adapters::Dp, &crate::adapters::Ins, &crate::adapters::Tracking];
 
 /// Every scenario.
 pub fn registry() -> &'static [&'static dyn Scenario] {
