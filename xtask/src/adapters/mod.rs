@@ -2,9 +2,11 @@
 //! report: parse the config, run the scenario, choose figures and summary
 //! numbers. The scenarios themselves live in `keel_sim`; one file per scenario.
 
+mod dp;
 mod ins;
 mod tracking;
 
+pub use dp::Dp;
 pub use ins::Ins;
 pub use tracking::Tracking;
 
