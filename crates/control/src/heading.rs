@@ -19,7 +19,7 @@
 //! `−Ki ∫ψ̃ dt` rejects a constant rudder offset; the rule `Ki = ω₀ Kp / 10`
 //! keeps it well below the PD poles.
 
-use crate::error::{ControlError, limit, positive};
+use crate::error::{ControlError, finite, limit, positive};
 use keel_math::{sat, ssa};
 
 /// Heading PD gains from the Nomoto model: returns `(Kp, Kd)` (rad/rad,
@@ -109,6 +109,19 @@ impl HeadingPd {
             self.z = z_new;
         }
         sat(old, self.delta_max)
+    }
+
+    /// [`Self::update`] with its inputs checked first: `psi`, `r`, `psi_d`, `r_d`
+    /// (rad, rad/s) must be finite, so a bad sensor sample cannot put NaN into
+    /// the integrator (the unchecked `update` would, and every later command with it).
+    ///
+    /// # Errors
+    /// [`ControlError::NonFinite`] naming the input; the autopilot is then unchanged.
+    pub fn try_update(&mut self, psi: f64, r: f64, psi_d: f64, r_d: f64) -> Result<f64, ControlError> {
+        for (what, v) in [("psi", psi), ("r", r), ("psi_d", psi_d), ("r_d", r_d)] {
+            finite(what, v)?;
+        }
+        Ok(self.update(psi, r, psi_d, r_d))
     }
 
     /// The integrator `∫ψ̃ dt` (rad·s).

@@ -132,6 +132,19 @@ impl Dof3 {
 /// Indices of surge, sway and yaw in the 6-DOF order.
 const HORIZONTAL: [usize; 3] = [0, 1, 5];
 
+/// One line naming what the TOML parser refused and where: its message plus
+/// `at line N: <that line>` when the parser knows the position (the bare
+/// message of a wrong type, e.g. "invalid type: string, expected f64", does not
+/// say which key was wrong).
+fn parse_message(text: &str, e: &toml::de::Error) -> String {
+    let msg = e.message().to_string();
+    let Some(span) = e.span() else { return msg };
+    let start = span.start.min(text.len());
+    let line_no = text.as_bytes()[..start].iter().filter(|&&b| b == b'\n').count() + 1;
+    let line = text.lines().nth(line_no - 1).unwrap_or("").trim();
+    format!("{msg} at line {line_no}: `{line}`")
+}
+
 impl Rig {
     /// A built-in dataset by name: `"exam2018"` (Appendix A as printed, four
     /// decimals of 1e10/1e9) or `"rig-full"` (the same rig at full precision).
@@ -164,7 +177,7 @@ impl Rig {
     /// [`ModelError::NonFinite`] naming the entry; and the checks of
     /// [`Rig::new`].
     pub fn from_toml_str(text: &str) -> Result<Rig, ModelError> {
-        let file: RigFile = toml::from_str(text).map_err(|e| ModelError::Parse(e.message().to_string()))?;
+        let file: RigFile = toml::from_str(text).map_err(|e| ModelError::Parse(parse_message(text, &e)))?;
         let m_rb = to_matrix6(&file.m_rb, "M_RB")?;
         let m_a = to_matrix6(&file.m_a, "M_A")?;
         let d = to_matrix6(&file.d, "D")?;
