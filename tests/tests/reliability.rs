@@ -428,6 +428,30 @@ proptest! {
         prop_assert!(a.try_update(0.2, 0.0, 0.0, 0.0).unwrap().is_finite());
     }
 
+    /// DP PID and surge-speed controllers: a non-finite input is refused by
+    /// `try_update`, naming it, and the integrator is unchanged.
+    #[test]
+    fn dp_and_speed_refuse_non_finite(v in bad(), which in 0usize..12) {
+        let g = DpGains::from_matrices(Matrix3::identity(), Matrix3::identity(), Matrix3::identity()).unwrap();
+        let mut c = DpPid::new(g, [10.0; 3], 0.1).unwrap();
+        let z = Vector3::new(1.0, -1.0, 0.2);
+        c.update(&z, &Vector3::zeros(), &Vector3::zeros(), &Vector3::zeros());
+        let before = c;
+        let mut x = [z, Vector3::zeros(), Vector3::zeros(), Vector3::zeros()];
+        x[which / 3][which % 3] = v;
+        let e = c.try_update(&x[0], &x[1], &x[2], &x[3]).unwrap_err();
+        let names = ["eta", "nu", "eta_d", "eta_d_dot"];
+        prop_assert!(e.to_string().contains(&format!("{}[{}]", names[which / 3], which % 3)), "{}", e);
+        prop_assert_eq!(&c, &before);
+        let mut s = SurgeSpeed::new(1e5, 1e3, 0.1, 0.1).unwrap();
+        s.update(1.0, 2.0, 0.0);
+        let before = s;
+        let mut y = [1.0, 2.0, 0.0];
+        y[which % 3] = v;
+        prop_assert!(s.try_update(y[0], y[1], y[2]).is_err());
+        prop_assert_eq!(&s, &before);
+    }
+
     /// DP controller: ψ crossing ±π gives a continuous command.
     #[test]
     fn dp_has_no_jump_at_pi(eps in 1e-9f64..1e-3, x in -10.0f64..10.0, y in -10.0f64..10.0) {

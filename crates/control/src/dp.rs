@@ -189,6 +189,29 @@ impl DpPid {
         Ok(Self { gains, tau_max: Vector3::from(tau_max), h, z: Vector3::zeros() })
     }
 
+    /// [`Self::update`] with its inputs checked first: every entry of `eta`,
+    /// `nu`, `eta_d`, `eta_d_dot` must be finite, so one bad sample cannot put
+    /// NaN into the integrator (the unchecked `update` would keep it forever).
+    ///
+    /// # Errors
+    /// [`ControlError::NonFinite`] naming the entry, e.g. `"nu[2]"`; the controller is then unchanged.
+    pub fn try_update(
+        &mut self,
+        eta: &Vector3<f64>,
+        nu: &Vector3<f64>,
+        eta_d: &Vector3<f64>,
+        eta_d_dot: &Vector3<f64>,
+    ) -> Result<Vector3<f64>, ControlError> {
+        for (name, v) in [("eta", eta), ("nu", nu), ("eta_d", eta_d), ("eta_d_dot", eta_d_dot)] {
+            for (i, x) in v.iter().enumerate() {
+                if !x.is_finite() {
+                    return Err(ControlError::NonFinite { what: format!("{name}[{i}]"), value: *x });
+                }
+            }
+        }
+        Ok(self.update(eta, nu, eta_d, eta_d_dot))
+    }
+
     /// One control step: the saturated body `τ` for position/heading `eta`
     /// (NED), body velocity `nu`, set-point `eta_d` and its NED rate
     /// `eta_d_dot` (zero for regulation; from a [`crate::reference`] model for

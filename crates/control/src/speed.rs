@@ -73,6 +73,18 @@ impl SurgeSpeed {
         self.z
     }
 
+    /// [`Self::update`] with `u`, `u_d`, `u_d_dot` checked to be finite first, so a
+    /// bad sample cannot put NaN into the integrator.
+    ///
+    /// # Errors
+    /// [`ControlError::NonFinite`] naming the input; the controller is then unchanged.
+    pub fn try_update(&mut self, u: f64, u_d: f64, u_d_dot: f64) -> Result<f64, ControlError> {
+        for (what, v) in [("u", u), ("u_d", u_d), ("u_d_dot", u_d_dot)] {
+            finite(what, v)?;
+        }
+        Ok(self.update(u, u_d, u_d_dot))
+    }
+
     /// One step: thrust `τ` (N) for surge speed `u`, desired speed `u_d` (m/s)
     /// and its rate `u_d_dot` (m/s²). The output uses the integrator as it
     /// stood (`z_k`); then `z_{k+1} = z_k + h ũ_k`, unless that would push a
