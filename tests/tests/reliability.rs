@@ -683,3 +683,38 @@ fn covariance_spd_over_a_million_steps() {
 fn covariance_spd_over_ten_million_steps() {
     covariance_stays_spd(10_000_000);
 }
+
+// ---------------------------------------------------------------- allocation beyond capacity
+
+/// A surge demand of 10 MN against 4 × 800 kN of thrust: the constrained
+/// allocator stays within every limit, puts all four at their limit, and reports
+/// the unmet part in `slack` (≥ 10 − 3.2 MN) rather than hiding it. One azimuth
+/// failed: it gets exactly zero and a feasible demand is still met. A NaN or
+/// 1e300 demand never comes back as a non-finite command.
+#[test]
+fn allocation_saturates_and_reports_the_shortfall() {
+    use keel_allocation::Constrained;
+    let layout = ThrusterLayout::exam2018();
+    let mut c = Constrained::new(&layout, &[1.0; 4]).unwrap();
+    let demand = Vector3::new(10e6, 0.0, 0.0);
+    let s = c.solve(&demand).unwrap();
+    for (i, f) in s.commands.forces().iter().enumerate() {
+        assert!(f.norm() <= 800e3 * (1.0 + 1e-6), "thruster {i} at {} N", f.norm());
+    }
+    assert_eq!(s.active_limits(), vec![0, 1, 2, 3]);
+    assert!((s.slack - (demand - s.tau_achieved)).norm() < 1e-6 * demand.norm());
+    assert!(s.slack[0] >= 10e6 - 3.2e6 - 1e3, "slack {}", s.slack);
+    assert!(s.tau_achieved[0] > 3.2e6 * 0.999, "achieved {}", s.tau_achieved);
+
+    c.fail(2).unwrap();
+    let ok = Vector3::new(5e5, -2e5, 1e6);
+    let s = c.solve(&ok).unwrap();
+    assert_eq!(s.commands.forces()[2].norm(), 0.0);
+    assert!(s.slack.norm() < 1e-3 * ok.norm(), "feasible demand not met after a failure: {}", s.slack);
+
+    assert!(c.solve(&Vector3::new(f64::NAN, 0.0, 0.0)).is_err());
+    if let Ok(s) = c.solve(&Vector3::new(1e300, 0.0, 0.0)) {
+        assert!(s.commands.forces().iter().all(|f| f.iter().all(|v| v.is_finite())));
+        assert!(s.tau_achieved.iter().all(|v| v.is_finite()));
+    }
+}
