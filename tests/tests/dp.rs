@@ -98,3 +98,24 @@ fn setpoint_change_without_saturation_thanks_to_the_reference_model() {
     println!("no reference: peak cmd {:.4}", raw.peak_command_fraction);
     assert!(raw.peak_command_fraction > 0.999);
 }
+
+#[test]
+fn current_beyond_capacity_saturates_gracefully_and_reports_the_drift() {
+    // 9 m/s of surge current needs |D(1,1)| · 9 ≈ 3.9 MN of surge force; the four
+    // azimuths give at most 4 × 800 kN = 3.2 MN. The allocation must stay within
+    // the limits, use all of them, and the position error must be reported, not hidden.
+    let c = ThrusterConfig { current_n: [9.0, 0.0, 0.0], ..cfg(300.0) };
+    let run = run_thrusters(&c, |_, _| {}).unwrap();
+    println!(
+        "overload: cmd {:.6} actual {:.6}, position error max {:.1} m",
+        run.peak_command_fraction, run.peak_thrust_fraction, run.position_error_max
+    );
+    assert!(run.peak_command_fraction <= 1.0 + 1e-9);
+    assert!(run.peak_thrust_fraction <= 1.0 + 1e-9);
+    assert!(run.peak_command_fraction > 0.999, "the thrusters should be at their limit");
+    assert!(run.final_state.iter().all(|v| v.is_finite()));
+    assert!(run.position_error_max > 20.0, "the rig must drift off: {}", run.position_error_max);
+    // Control case: in a current the thrusters can hold, the same loop stays close.
+    let held = run_thrusters(&ThrusterConfig { current_n: [1.0, 0.0, 0.0], ..cfg(300.0) }, |_, _| {}).unwrap();
+    assert!(held.position_error_max < 10.0, "{}", held.position_error_max);
+}
