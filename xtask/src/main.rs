@@ -15,19 +15,19 @@
 mod adapters;
 mod bench;
 mod checks;
-// The scenario-facing API (config parsing, figures, progress, outputs) is used
-// by the dp/ins/tracking adapters as they are wired in (issue 8); until then
-// parts of it are exercised only by the tests.
-#[allow(dead_code, reason = "used by the scenario adapters being wired in")]
+// A few helpers of the scenario-facing API (config text, recorder-based band
+// and track builders, extra recordings, the NotBuilt placeholder) are used only
+// by tests today; they stay for scenarios still to come.
+#[allow(dead_code, reason = "some helpers are used only by tests so far")]
 mod config;
-#[allow(dead_code, reason = "used by the scenario adapters being wired in")]
+#[allow(dead_code, reason = "some helpers are used only by tests so far")]
 mod error;
-#[allow(dead_code, reason = "used by the scenario adapters being wired in")]
+#[allow(dead_code, reason = "some helpers are used only by tests so far")]
 mod plot;
-#[allow(dead_code, reason = "parallel_runs is the Monte Carlo hook for check 1d and the scenarios")]
+#[allow(dead_code, reason = "Progress::hidden and position are used only by tests so far")]
 mod progress;
 mod report;
-#[allow(dead_code, reason = "used by the scenario adapters being wired in")]
+#[allow(dead_code, reason = "some helpers are used only by tests so far")]
 mod scenario;
 
 use checks::{Verdict, run_all};

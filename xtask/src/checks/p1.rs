@@ -96,8 +96,13 @@ use nalgebra::{Cholesky, Matrix3, SMatrix, Vector2};
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 
 /// Seeded runs of one scenario, seeds `seed0, seed0+1, …`.
+/// `n` seeded runs of the scenario (seeds `seed0 + i`), in parallel on rayon's
+/// pool with a progress bar; the results do not depend on the schedule.
 fn runs(base: &InsScenario, n: usize, seed0: u64) -> Res<Vec<InsRun>> {
-    (0..n).map(|i| Ok(InsScenario { seed: seed0 + i as u64, ..base.clone() }.run()?)).collect()
+    let progress = crate::progress::Progress::new("INS/GNSS Monte Carlo runs", n as u64);
+    let out =
+        crate::progress::parallel_runs(n, &progress, |i| InsScenario { seed: seed0 + i as u64, ..base.clone() }.run());
+    Ok(out.into_iter().collect::<Result<Vec<_>, _>>()?)
 }
 
 /// Index of the recorded row at time `t` (s).
