@@ -116,11 +116,13 @@ impl DpLoop {
     /// rig is advanced by one RK4 step of length `h` with `τ` held.
     ///
     /// # Errors
-    /// [`DpError::Model`] if the rig refuses the state (non-finite, gimbal lock).
+    /// [`DpError::Model`] if the rig refuses the state (non-finite, gimbal
+    /// lock); [`DpError::Control`] if the controller is handed a non-finite
+    /// sample (its state is then unchanged).
     pub fn step(&mut self) -> Result<(), DpError> {
         let eta3 = Vector3::new(self.x[0], self.x[1], self.x[5]);
         let nu3 = Vector3::new(self.x[6], self.x[7], self.x[11]);
-        self.tau3 = self.pid.update(&eta3, &nu3, &self.setpoint, &Vector3::zeros());
+        self.tau3 = self.pid.try_update(&eta3, &nu3, &self.setpoint, &Vector3::zeros())?;
         let tau6 = self.thrust.tau6(&self.tau3);
         let mut err = None;
         let (rig, current) = (&self.rig, &self.current_n);
@@ -768,7 +770,7 @@ impl ThrusterDp {
         }
         let eta3 = Vector3::new(self.x[0], self.x[1], self.x[5]);
         let nu3 = Vector3::new(self.x[6], self.x[7], self.x[11]);
-        self.tau3 = self.pid.update(&eta3, &nu3, &self.eta_d, &self.eta_d_dot);
+        self.tau3 = self.pid.try_update(&eta3, &nu3, &self.eta_d, &self.eta_d_dot)?;
         self.tau6 = self.drive.apply(&self.tau3, h)?;
         let mut err = None;
         let (rig, current, tau6) = (&self.rig, &self.current_n, &self.tau6);

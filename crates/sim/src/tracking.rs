@@ -398,8 +398,13 @@ pub fn simulate_with(
                 return;
             }
         };
-        let delta = heading.update(x[2], x[3], sp.psi_d, 0.0);
-        let tau = speed.update(x[4], sp.u_d, 0.0);
+        let (delta, tau) = match (heading.try_update(x[2], x[3], sp.psi_d, 0.0), speed.try_update(x[4], sp.u_d, 0.0)) {
+            (Ok(d), Ok(t)) => (d, t),
+            (Err(e), _) | (_, Err(e)) => {
+                failure = Some(TrackingError::Control(e.to_string()));
+                return;
+            }
+        };
         let chi_t = course(&v_t).unwrap_or(cfg.target.course);
         let rel = keel_math::rotation::yaw2(chi_t).transpose() * (p - p_t);
         let row = [
