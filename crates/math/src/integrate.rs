@@ -56,6 +56,37 @@ pub fn step<const N: usize>(
     }
 }
 
+/// One step of the chosen [`Method`] for a fallible derivative
+/// `f(t, &x) -> Result<ẋ, E>` (e.g. a model that refuses a non-finite state
+/// or gimbal lock). The first error of the step's evaluations is returned and
+/// no new state is produced.
+///
+/// # Errors
+/// The first error `f` returned during the step.
+pub fn try_step<const N: usize, E>(
+    method: Method,
+    mut f: impl FnMut(f64, &SVector<f64, N>) -> Result<SVector<f64, N>, E>,
+    t: f64,
+    x: &SVector<f64, N>,
+    h: f64,
+) -> Result<SVector<f64, N>, E> {
+    let mut err = None;
+    let next = step(
+        method,
+        |t, s| match f(t, s) {
+            Ok(d) => d,
+            Err(e) => {
+                err.get_or_insert(e);
+                SVector::zeros()
+            }
+        },
+        t,
+        x,
+        h,
+    );
+    err.map_or(Ok(next), Err)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -83,6 +114,27 @@ mod tests {
         let (e1, e2) = (error_at_pi(Method::Euler, 2000), error_at_pi(Method::Euler, 4000));
         let order = (e1 / e2).log2();
         assert!((order - 1.0).abs() < 0.1, "observed order {order}");
+    }
+
+    #[test]
+    fn try_step_matches_step_and_reports_the_first_error() {
+        let f = |_t: f64, s: &Vector2<f64>| Vector2::new(s[1], -s[0]);
+        let x = Vector2::new(1.0, 0.5);
+        let ok: Result<_, ()> = try_step(Method::Rk4, |t, s| Ok(f(t, s)), 0.0, &x, 0.1);
+        assert_eq!(ok, Ok(step(Method::Rk4, f, 0.0, &x, 0.1)));
+        // Fails on the third evaluation (k₃): that error comes back, not a state.
+        let mut calls = 0;
+        let bad = try_step(
+            Method::Rk4,
+            |t, s| {
+                calls += 1;
+                if calls >= 3 { Err(calls) } else { Ok(f(t, s)) }
+            },
+            0.0,
+            &x,
+            0.1,
+        );
+        assert_eq!(bad, Err(3));
     }
 
     #[test]

@@ -25,7 +25,7 @@ use keel_control::{
     ControlError,
     dp::{DpGains, DpPid},
 };
-use keel_math::integrate::{Method, rk4_step};
+use keel_math::integrate::{Method, try_step};
 use keel_models::thruster::{ThrusterActuator, ThrusterError, ThrusterLayout};
 use keel_models::{error::ModelError, rig::Rig};
 use nalgebra::{SVector, Vector3, Vector6};
@@ -124,24 +124,8 @@ impl DpLoop {
         let nu3 = Vector3::new(self.x[6], self.x[7], self.x[11]);
         self.tau3 = self.pid.try_update(&eta3, &nu3, &self.setpoint, &Vector3::zeros())?;
         let tau6 = self.thrust.tau6(&self.tau3);
-        let mut err = None;
         let (rig, current) = (&self.rig, &self.current_n);
-        let next = rk4_step(
-            |_, s| match rig.state_derivative(s, &tau6, current) {
-                Ok(d) => d,
-                Err(e) => {
-                    err.get_or_insert(e);
-                    SVector::<f64, 12>::zeros()
-                }
-            },
-            0.0,
-            &self.x,
-            self.pid.h(),
-        );
-        if let Some(e) = err {
-            return Err(e.into());
-        }
-        self.x = next;
+        self.x = try_step(Method::Rk4, |_, s| rig.state_derivative(s, &tau6, current), 0.0, &self.x, self.pid.h())?;
         Ok(())
     }
 
@@ -772,25 +756,8 @@ impl ThrusterDp {
         let nu3 = Vector3::new(self.x[6], self.x[7], self.x[11]);
         self.tau3 = self.pid.try_update(&eta3, &nu3, &self.eta_d, &self.eta_d_dot)?;
         self.tau6 = self.drive.apply(&self.tau3, h)?;
-        let mut err = None;
         let (rig, current, tau6) = (&self.rig, &self.current_n, &self.tau6);
-        let next = keel_math::integrate::step(
-            self.method,
-            |_, s| match rig.state_derivative(s, tau6, current) {
-                Ok(d) => d,
-                Err(e) => {
-                    err.get_or_insert(e);
-                    SVector::<f64, 12>::zeros()
-                }
-            },
-            t,
-            &self.x,
-            h,
-        );
-        if let Some(e) = err {
-            return Err(e.into());
-        }
-        self.x = next;
+        self.x = try_step(self.method, |_, s| rig.state_derivative(s, tau6, current), t, &self.x, h)?;
         self.k += 1;
         Ok(())
     }

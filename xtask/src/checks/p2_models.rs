@@ -4,7 +4,7 @@
 //! the printed Appendix A (`exam2018`) and the full-precision rig (`rig-full`).
 
 use super::{Check, CheckResult, Outcome, Verdict};
-use keel_math::integrate::rk4_step;
+use keel_math::integrate::{Method, rk4_step, try_step};
 use keel_math::rotation::rzyx;
 use keel_models::ModelError;
 use keel_models::modes::{CoupledMode, DecoupledMode, Dof};
@@ -27,20 +27,7 @@ type State = SVector<f64, 12>;
 
 /// One RK4 step of a fallible derivative; the first error aborts the step.
 fn rk4(f: &dyn Fn(&State) -> Result<State, ModelError>, x: &State, h: f64) -> Result<State, ModelError> {
-    let mut err = None;
-    let next = rk4_step(
-        |_, s| match f(s) {
-            Ok(d) => d,
-            Err(e) => {
-                err.get_or_insert(e);
-                State::zeros()
-            }
-        },
-        0.0,
-        x,
-        h,
-    );
-    err.map_or(Ok(next), Err)
+    try_step(Method::Rk4, |_, s| f(s), 0.0, x, h)
 }
 
 fn first_order(m: &DecoupledMode) -> f64 {
