@@ -12,7 +12,14 @@ use std::f64::consts::PI;
 ///
 /// A non-finite input is returned unchanged (NaN stays NaN).
 #[doc(alias = "smallest_signed_angle")]
+#[inline]
 pub fn ssa(x: f64) -> f64 {
+    // Fast path: most arguments (differences of two wrapped angles, small
+    // increments) are already in range, and a comparison is far cheaper than
+    // the remainder below.
+    if (-PI..PI).contains(&x) {
+        return x;
+    }
     if !x.is_finite() {
         return x;
     }
@@ -47,6 +54,16 @@ mod tests {
             prop_assert!((ssa(y) - y).abs() < 1e-12);
             let turns = (x - y) / (2.0 * PI);
             prop_assert!((turns - turns.round()).abs() < 1e-9);
+        }
+
+        #[test]
+        fn ssa_is_the_identity_in_range_and_continuous_across_pi(x in -PI..PI, k in -50i32..50) {
+            prop_assert_eq!(ssa(x), x);
+            // The same angle shifted by whole turns comes back to within rounding.
+            let shifted = x + f64::from(k) * 2.0 * PI;
+            let back = ssa(shifted);
+            let d = (back - x).abs();
+            prop_assert!(d < 1e-12 || (2.0 * PI - d) < 1e-12, "{x} + {k} turns -> {back}");
         }
 
         #[test]

@@ -35,6 +35,7 @@ pub mod error;
 pub mod integrate;
 pub mod rotation;
 pub mod skew;
+pub mod trig;
 pub mod validate;
 
 pub use angle::{sat, ssa};

@@ -5,6 +5,7 @@
 //! A NaN angle gives a NaN matrix (propagated, never hidden).
 
 use crate::error::MathError;
+use crate::trig::sin_cos;
 use nalgebra::{Matrix2, Matrix3, Matrix6, Vector6};
 
 /// Margin (rad) about θ = ±π/2 inside which [`tzyx`] and [`jzyx`] refuse to
@@ -23,14 +24,14 @@ pub const GIMBAL_MARGIN: f64 = 1.0e-3;
 /// `ω = [0, 0, ψ̇]ᵀ` (eq. (26)).
 #[doc(alias = "Rzyx")]
 pub fn yaw3(psi: f64) -> Matrix3<f64> {
-    let (s, c) = psi.sin_cos();
+    let (s, c) = sin_cos(psi);
     Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
 /// Yaw-only rotation `R(ψ)` (2×2) of the horizontal plane, body → NED:
 /// `[[cos ψ, −sin ψ], [sin ψ, cos ψ]]` (eq. (70), (72)).
 pub fn yaw2(psi: f64) -> Matrix2<f64> {
-    let (s, c) = psi.sin_cos();
+    let (s, c) = sin_cos(psi);
     Matrix2::new(c, -s, s, c)
 }
 
@@ -40,9 +41,9 @@ pub fn yaw2(psi: f64) -> Matrix2<f64> {
 /// Properties: orthonormal with det = +1; `rzyx(0, 0, ψ) = yaw3(ψ)`.
 #[doc(alias = "Rzyx")]
 pub fn rzyx(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
-    let (sphi, cphi) = phi.sin_cos();
-    let (sth, cth) = theta.sin_cos();
-    let (spsi, cpsi) = psi.sin_cos();
+    let (sphi, cphi) = sin_cos(phi);
+    let (sth, cth) = sin_cos(theta);
+    let (spsi, cpsi) = sin_cos(psi);
     Matrix3::new(
         cpsi * cth,
         -spsi * cphi + cpsi * sth * sphi,
@@ -80,7 +81,7 @@ pub fn tzyx(phi: f64, theta: f64) -> Result<Matrix3<f64>, MathError> {
     if cth.abs() < GIMBAL_MARGIN.sin() {
         return Err(MathError::GimbalLock { theta, margin: GIMBAL_MARGIN });
     }
-    let (sphi, cphi) = phi.sin_cos();
+    let (sphi, cphi) = sin_cos(phi);
     let tth = theta.tan();
     Ok(Matrix3::new(1.0, sphi * tth, cphi * tth, 0.0, cphi, -sphi, 0.0, sphi / cth, cphi / cth))
 }
