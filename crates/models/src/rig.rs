@@ -90,6 +90,9 @@ pub struct Rig {
     g: Matrix6<f64>,
     m: Matrix6<f64>,
     m_inv: Matrix6<f64>,
+    /// The columns of `[M⁻¹, −M⁻¹D, −M⁻¹G]`, so that eq. (34) solved for the
+    /// acceleration is one 6 × 18 product with `[τ; ν_r; η]`.
+    response: [Vector6<f64>; 18],
 }
 
 /// The 3-DOF horizontal-plane model of eq. (41)–(43): surge, sway and yaw
@@ -230,7 +233,14 @@ impl Rig {
             kind: "",
             min_eig: f64::NAN,
         })?;
-        Ok(Rig { name: String::new(), description: String::new(), mass, m_rb, m_a, d, g, m, m_inv })
+        let mut response = [Vector6::zeros(); 18];
+        let (md, mg) = (-(m_inv * d), -(m_inv * g));
+        for j in 0..6 {
+            response[j] = m_inv.column(j).into_owned();
+            response[6 + j] = md.column(j).into_owned();
+            response[12 + j] = mg.column(j).into_owned();
+        }
+        Ok(Rig { name: String::new(), description: String::new(), mass, m_rb, m_a, d, g, m, m_inv, response })
     }
 
     /// The dataset's name (empty for a rig built with [`Rig::new`]).
@@ -308,7 +318,8 @@ impl Rig {
         // hot path pays for three sin/cos pairs, not six. keel-math's `tzyx`
         // refuses gimbal lock (and non-finite angles) with its own error.
         let (sth, cth_sphi, cth_cphi) = (-r[(2, 0)], r[(2, 1)], r[(2, 2)]);
-        let cth = cth_sphi.hypot(cth_cphi);
+        // Both terms are at most 1 in magnitude: no overflow for hypot to avoid.
+        let cth = (cth_sphi * cth_sphi + cth_cphi * cth_cphi).sqrt();
         if cth.is_nan() || cth < GIMBAL_MARGIN.sin() {
             tzyx(eta[3], eta[4])?;
         }
@@ -322,7 +333,13 @@ impl Rig {
 
         let vc_b = r.tr_mul(current_n);
         let nu_r = relative_velocity(nu, &vc_b);
-        let mut nu_dot = self.m_inv * (tau - self.d * nu_r - self.g * eta);
+        // ν̇_r = M⁻¹(τ − D ν_r − G η), eq. (34)/(39), as one sum over the
+        // precomputed columns (the same product, about half the instructions
+        // of three 6 × 6 products).
+        let mut nu_dot = Vector6::zeros();
+        for j in 0..6 {
+            nu_dot += self.response[j] * tau[j] + self.response[6 + j] * nu_r[j] + self.response[12 + j] * eta[j];
+        }
         let vc_dot = body_current_rate(&w, &vc_b);
         nu_dot[0] += vc_dot[0];
         nu_dot[1] += vc_dot[1];

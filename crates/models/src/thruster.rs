@@ -8,7 +8,8 @@
 //! revolutions `n` in rev/s, angles in radians. `K` is in N/(rev/s)² = N·s².
 
 use keel_math::ssa;
-use nalgebra::{Vector3, Vector6};
+use keel_math::trig::sin_cos;
+use nalgebra::{Matrix6x2, Vector2, Vector3, Vector6};
 use std::f64::consts::FRAC_PI_2;
 
 /// Everything the thruster model refuses.
@@ -201,6 +202,17 @@ impl Thruster {
         let m = self.position.cross(&f);
         Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z)
     }
+
+    /// The constant 6 × 2 map `B` from the horizontal force `(F_x, F_y)` (N)
+    /// to the generalized force about CO: `[F; r × F] = B (F_x, F_y)` with
+    /// `F_z = 0`, i.e. the rows `X = F_x`, `Y = F_y`, `Z = 0`, `K = −z F_y`,
+    /// `M = z F_x`, `N = x F_y − y F_x` (eq. (49), (58)). Built once, it turns
+    /// the cross product of [`generalized_force`](Self::generalized_force)
+    /// into a 12-entry matrix product in a simulation loop.
+    pub fn force_map(&self) -> Matrix6x2<f64> {
+        let r = self.position;
+        Matrix6x2::new(1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -r.z, r.z, 0.0, -r.y, r.x)
+    }
 }
 
 /// An ordered set of thrusters; commands are given in the same order.
@@ -295,7 +307,13 @@ impl ThrusterLayout {
 pub struct ThrusterActuator {
     n: f64,
     alpha: f64,
+    /// `(cos α, sin α)` of the actual angle, evaluated when `α` changes.
+    dir: Vector2<f64>,
+    k: f64,
     lag: Option<f64>,
+    /// `(dt, 1 − e^(−dt/T_n))` of the last step (`dt = 0`: none yet), so a fixed-step loop pays
+    /// for one `exp` per thruster per run instead of per step.
+    lag_factor: (f64, f64),
     limits: ThrusterLimits,
     fixed_angle: Option<f64>,
 }
@@ -309,7 +327,17 @@ impl ThrusterActuator {
             positive(|| "lag time constant".into(), t)?;
         }
         let fixed_angle = thruster.kind().fixed_angle();
-        Ok(Self { n: 0.0, alpha: fixed_angle.unwrap_or(0.0), lag, limits: thruster.limits(), fixed_angle })
+        let alpha = fixed_angle.unwrap_or(0.0);
+        Ok(Self {
+            n: 0.0,
+            alpha,
+            dir: Vector2::new(alpha.cos(), alpha.sin()),
+            k: thruster.k(),
+            lag,
+            lag_factor: (0.0, 0.0),
+            limits: thruster.limits(),
+            fixed_angle,
+        })
     }
 
     /// Actual revolutions (rev/s).
@@ -322,9 +350,24 @@ impl ThrusterActuator {
         self.alpha
     }
 
+    /// Unit direction `(cos α, sin α)` of the actual angle in the body
+    /// horizontal plane, evaluated (with keel-math's `sin_cos`) only when `α`
+    /// changes.
+    pub fn direction(&self) -> Vector2<f64> {
+        self.dir
+    }
+
+    /// The horizontal force of the actual state, `K|n|n (cos α, sin α)` (N),
+    /// eq. (47)–(48); multiply by [`Thruster::force_map`] for `[F; r × F]`.
+    #[inline]
+    pub fn horizontal_force(&self) -> Vector2<f64> {
+        self.dir * (self.k * self.n.abs() * self.n)
+    }
+
     /// Advances the state by `dt` seconds towards the command `(n_c, α_c)` and
     /// returns the new `(n, α)`. Refuses a non-finite command or a
     /// non-positive `dt`, leaving the state unchanged.
+    #[inline]
     pub fn step(&mut self, n_cmd: f64, alpha_cmd: f64, dt: f64) -> Result<(f64, f64), ThrusterError> {
         finite(|| "n command".into(), n_cmd)?;
         finite(|| "alpha command".into(), alpha_cmd)?;
@@ -332,14 +375,24 @@ impl ThrusterActuator {
         positive(|| "dt".into(), dt)?;
         let target = n_cmd.clamp(-self.limits.n_max, self.limits.n_max);
         let wanted = match self.lag {
-            Some(t) => self.n + (target - self.n) * (1.0 - (-dt / t).exp()),
+            Some(t) => {
+                if self.lag_factor.0 != dt {
+                    self.lag_factor = (dt, 1.0 - (-dt / t).exp());
+                }
+                self.n + (target - self.n) * self.lag_factor.1
+            }
             None => target,
         };
         let dn_max = self.limits.n_rate_max * dt;
         self.n += (wanted - self.n).clamp(-dn_max, dn_max);
         if self.fixed_angle.is_none() {
             let da_max = self.limits.alpha_rate_max * dt;
-            self.alpha = ssa(self.alpha + ssa(alpha_cmd - self.alpha).clamp(-da_max, da_max));
+            let turn = ssa(alpha_cmd - self.alpha).clamp(-da_max, da_max);
+            if turn != 0.0 {
+                self.alpha = ssa(self.alpha + turn);
+                let (s, c) = sin_cos(self.alpha);
+                self.dir = Vector2::new(c, s);
+            }
         }
         Ok((self.n, self.alpha))
     }
@@ -425,6 +478,34 @@ mod tests {
     }
 
     proptest! {
+        #[test]
+        fn direction_tracks_alpha(
+            cmds in proptest::collection::vec((-2.5f64..2.5, -10.0f64..10.0, 0.001f64..0.5), 1..400),
+            rate in 0.01f64..3.0,
+        ) {
+            let lim = ThrusterLimits { alpha_rate_max: rate, ..ThrusterLimits::exam2018() };
+            let t = Thruster::new(ThrusterKind::Azimuth, Vector3::new(1.0, 2.0, 3.0), 2e5, lim).unwrap();
+            let mut a = ThrusterActuator::new(&t, None).unwrap();
+            for &(n, alpha, dt) in &cmds {
+                a.step(n, alpha, dt).unwrap();
+                let d = a.direction();
+                prop_assert!((d.x - a.alpha().cos()).abs() < 1e-15 && (d.y - a.alpha().sin()).abs() < 1e-15);
+                // The force of the state equals the thruster's own formula.
+                let f = t.force_body(a.n(), a.alpha());
+                let h = a.horizontal_force();
+                prop_assert!((h.x - f.x).abs() <= 1e-9 * (1.0 + f.x.abs()) && (h.y - f.y).abs() <= 1e-9 * (1.0 + f.y.abs()));
+            }
+        }
+
+        #[test]
+        fn force_map_is_the_cross_product(n in -2.0f64..2.0, alpha in -4.0f64..4.0, x in -50.0f64..50.0, y in -50.0f64..50.0, z in -20.0f64..20.0) {
+            let t = Thruster::new(ThrusterKind::Azimuth, Vector3::new(x, y, z), 2e5, ThrusterLimits::exam2018()).unwrap();
+            let f = t.force_body(n, alpha);
+            let via_map = t.force_map() * Vector2::new(f.x, f.y);
+            let direct = t.generalized_force(n, alpha);
+            prop_assert!((via_map - direct).amax() <= 1e-9 * (1.0 + direct.amax()));
+        }
+
         #[test]
         fn moment_is_r_cross_f(n in -2.0f64..2.0, alpha in -4.0f64..4.0, x in -50.0f64..50.0, y in -50.0f64..50.0, z in -20.0f64..20.0) {
             let t = Thruster::new(ThrusterKind::Azimuth, Vector3::new(x, y, z), 200e3, ThrusterLimits::exam2018()).unwrap();
