@@ -4,6 +4,7 @@
 use crate::config::{Column, ThrustConfig, rank_of};
 use crate::error::check_demand;
 use crate::{AllocationError, MAX_THRUSTERS};
+use keel_math::trig::atan2;
 use keel_models::thruster::ThrusterLayout;
 use nalgebra::{DMatrix, Matrix2x3, Vector2, Vector3};
 
@@ -18,7 +19,9 @@ pub struct AzimuthCommands {
 }
 
 impl AzimuthCommands {
-    pub(crate) fn zeros(len: usize) -> Self {
+    /// Commands for `len` thrusters, all `(0, 0)`: a buffer for
+    /// [`PseudoInverse::allocate_into`].
+    pub fn zeros(len: usize) -> Self {
         Self { len, commands: [(0.0, 0.0); MAX_THRUSTERS], forces: [Vector2::zeros(); MAX_THRUSTERS] }
     }
 
@@ -59,12 +62,13 @@ pub(crate) struct Extract {
 
 impl Extract {
     /// `(n, α)` from the force `(F_x, F_y)`: `n = √(|F|/K)`, `α = atan2(F_y, F_x)`
+    /// (keel-math's table-reduced `atan2`, within a few ulp of libm's)
     /// for an azimuth (always `n ≥ 0`, every quadrant); `n = sign(f)√(|f|/K)` at
     /// the fixed angle for a fixed thruster whose signed thrust is `f = F_x`.
     #[inline]
     pub fn command(&self, f: Vector2<f64>) -> (f64, f64) {
         match self.fixed {
-            None => (((f.x * f.x + f.y * f.y).sqrt() / self.k).sqrt(), f.y.atan2(f.x)),
+            None => (((f.x * f.x + f.y * f.y).sqrt() / self.k).sqrt(), atan2(f.y, f.x)),
             Some(a) => (f.x.signum() * (f.x.abs() / self.k).sqrt(), a),
         }
     }
@@ -159,13 +163,23 @@ impl PseudoInverse {
     /// `α_i = atan2(F_y, F_x)` (quadrant-correct, unlike eq. (57)'s arctan).
     /// Limits are ignored. Refuses a non-finite demand. No heap allocation.
     pub fn allocate(&self, tau3: &Vector3<f64>) -> Result<AzimuthCommands, AllocationError> {
-        check_demand(tau3)?;
         let mut out = AzimuthCommands::zeros(self.len);
+        self.allocate_into(tau3, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`allocate`](Self::allocate) into a caller-held buffer, for a loop that
+    /// allocates every sample: nothing is copied out. `out` is resized to this
+    /// allocator's thrusters; on error it is left unchanged.
+    #[inline]
+    pub fn allocate_into(&self, tau3: &Vector3<f64>, out: &mut AzimuthCommands) -> Result<(), AllocationError> {
+        check_demand(tau3)?;
+        out.len = self.len;
         for i in 0..self.len {
             let f = self.blocks[i] * tau3;
             out.set(i, self.extract[i].command(f), f);
         }
-        Ok(out)
+        Ok(())
     }
 
     /// Number of thrusters.
