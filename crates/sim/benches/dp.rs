@@ -19,7 +19,10 @@ fn dp_closed_loop_step(c: &mut Criterion) {
         integral: false,
         reference: false,
         h: 0.02,
-        eta0: [2.0, -1.0, 0.0, 0.0, 0.0, 0.05],
+        // A heading well away from 0 so the heading's sin/cos take the general
+        // (libm) path, as they do for most headings a DP vessel holds.
+        setpoint: [0.0, 0.0, 0.7],
+        eta0: [2.0, -1.0, 0.0, 0.0, 0.0, 0.75],
         duration: 1.0,
         ..ThrusterConfig::default()
     };

@@ -19,7 +19,7 @@
 //! third-order reference model of keel-control) and a thruster may fail.
 
 use crate::{Recorder, Runner, SimError};
-use keel_allocation::{AllocationError, Constrained, MAX_THRUSTERS, PseudoInverse};
+use keel_allocation::{AllocationError, AzimuthCommands, Constrained, MAX_THRUSTERS, PseudoInverse};
 use keel_control::reference::ReferenceModel3;
 use keel_control::{
     ControlError,
@@ -28,7 +28,7 @@ use keel_control::{
 use keel_math::integrate::{Method, try_step};
 use keel_models::thruster::{ThrusterActuator, ThrusterError, ThrusterLayout};
 use keel_models::{error::ModelError, rig::Rig};
-use nalgebra::{SVector, Vector3, Vector6};
+use nalgebra::{Matrix6x2, SVector, Vector3, Vector6};
 
 /// Errors of the DP scenario.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -560,11 +560,15 @@ pub struct ThrusterDrive {
     layout: ThrusterLayout,
     allocator: Allocator,
     actuators: Vec<ThrusterActuator>,
+    /// Per thruster the 6 × 2 map from its horizontal force to `[F; r × F]`.
+    force_maps: [Matrix6x2<f64>; MAX_THRUSTERS],
     failed: [bool; MAX_THRUSTERS],
     /// Actual `(n, α)` per thruster (rev/s, rad).
     actual: [(f64, f64); MAX_THRUSTERS],
     /// Force magnitude the allocator asked of each thruster (N).
     commanded: [f64; MAX_THRUSTERS],
+    /// The pseudo-inverse's output buffer, reused every sample.
+    pinv_out: AzimuthCommands,
 }
 
 impl ThrusterDrive {
@@ -589,13 +593,19 @@ impl ThrusterDrive {
         };
         let actuators =
             layout.thrusters().iter().map(|t| ThrusterActuator::new(t, lag)).collect::<Result<Vec<_>, _>>()?;
+        let mut force_maps = [Matrix6x2::zeros(); MAX_THRUSTERS];
+        for (m, t) in force_maps.iter_mut().zip(layout.thrusters()) {
+            *m = t.force_map();
+        }
         Ok(Self {
             layout,
             allocator,
             actuators,
+            force_maps,
             failed: [false; MAX_THRUSTERS],
             actual: [(0.0, 0.0); MAX_THRUSTERS],
             commanded: [0.0; MAX_THRUSTERS],
+            pinv_out: AzimuthCommands::zeros(0),
         })
     }
 
@@ -656,7 +666,8 @@ impl ThrusterDrive {
         let mut cmd = [(0.0, 0.0); MAX_THRUSTERS];
         match &mut self.allocator {
             Allocator::Pinv { alloc, map } => {
-                let a = alloc.allocate(tau3)?;
+                let a = &mut self.pinv_out;
+                alloc.allocate_into(tau3, a)?;
                 for (j, (&c, f)) in a.as_slice().iter().zip(a.forces()).enumerate() {
                     cmd[map[j]] = c;
                     self.commanded[map[j]] = f.norm();
@@ -670,15 +681,17 @@ impl ThrusterDrive {
                 }
             }
         }
+        let mut tau6 = Vector6::zeros();
         for (i, act) in self.actuators.iter_mut().enumerate() {
             if self.failed[i] {
                 self.commanded[i] = 0.0;
                 self.actual[i] = (0.0, act.alpha());
             } else {
                 self.actual[i] = act.step(cmd[i].0, cmd[i].1, dt)?;
+                tau6 += self.force_maps[i] * act.horizontal_force();
             }
         }
-        Ok(self.layout.generalized_force(&self.actual[..self.len()]))
+        Ok(tau6)
     }
 
     /// Actual `(n_i, α_i)` per thruster (rev/s, rad).
