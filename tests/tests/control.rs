@@ -44,12 +44,14 @@ fn dp_pid_returns_to_setpoint() {
     let mut pid = DpPid::new(g, limits, 0.5).unwrap();
     let mut x = SVector::<f64, 6>::from([5.0, -5.0, 0.17, 0.0, 0.0, 0.0]);
     for _ in 0..4000 {
-        let tau = pid.update(
-            &Vector3::new(x[0], x[1], x[2]),
-            &Vector3::new(x[3], x[4], x[5]),
-            &Vector3::zeros(),
-            &Vector3::zeros(),
-        );
+        let tau = pid
+            .update(
+                &Vector3::new(x[0], x[1], x[2]),
+                &Vector3::new(x[3], x[4], x[5]),
+                &Vector3::zeros(),
+                &Vector3::zeros(),
+            )
+            .unwrap();
         assert!((0..3).all(|i| tau[i].abs() <= limits[i]));
         x = rk4_step(|_, s| dof3.state_derivative(s, &tau).unwrap(), 0.0, &x, 0.5);
     }
@@ -71,10 +73,10 @@ fn heading_autopilot_on_nomoto_through_pi() {
 
     let psi_d = -170f64.to_radians();
     let mut x = Vector2::new(170f64.to_radians(), 0.0);
-    let mut last = ap.update(x[0], x[1], psi_d, 0.0);
+    let mut last = ap.update(x[0], x[1], psi_d, 0.0).unwrap();
     let mut turned = 0.0;
     for _ in 0..4000 {
-        let delta = ap.update(x[0], x[1], psi_d, 0.0);
+        let delta = ap.update(x[0], x[1], psi_d, 0.0).unwrap();
         assert!((delta - last).abs() < 0.02, "rudder jump {last} -> {delta}");
         last = delta;
         let next = rk4_step(|_, s| Vector2::new(s[1], ship.r_dot(s[1], delta)), 0.0, &x, h);
@@ -94,7 +96,7 @@ fn surge_speed_on_the_ship_model() {
     let (mut u, u_d) = (2.0, 4.0);
     let mut ratios = Vec::new();
     for k in 1..=8000 {
-        let tau = c.update(u, u_d, 0.0);
+        let tau = c.update(u, u_d, 0.0).unwrap();
         u = rk4_step(|_, s: &Vector1<f64>| Vector1::new(plant.u_dot(s[0], tau)), 0.0, &Vector1::new(u), h)[0];
         let t = k as f64 * h;
         if k % 1000 == 0 && t > 20.0 {

@@ -401,54 +401,54 @@ proptest! {
     fn heading_pd_has_no_jump_at_pi(eps in 1e-9f64..1e-3, psi_d in -PI..PI) {
         let mk = || HeadingPd::new(50.0, 0.1, 0.05, 0.8, 0.1).unwrap().with_integral(0.001).unwrap();
         let (mut a, mut b) = (mk(), mk());
-        let d1 = a.update(PI - eps, 0.0, psi_d, 0.0);
-        let d2 = b.update(-PI + eps, 0.0, psi_d, 0.0);
+        let d1 = a.update(PI - eps, 0.0, psi_d, 0.0).unwrap();
+        let d2 = b.update(-PI + eps, 0.0, psi_d, 0.0).unwrap();
         let scale = a.kp() * 2.0 * eps + 1e-9;
         prop_assert!((d1 - d2).abs() <= scale * 1.01, "δ jumps {d1} → {d2}");
         prop_assert!((a.integral() - b.integral()).abs() <= 0.1 * 2.0 * eps * 1.01 + 1e-12);
         // The same across a wrapped set point.
         let (mut c, mut d) = (mk(), mk());
-        let e1 = c.update(0.3, 0.0, PI - eps, 0.0);
-        let e2 = d.update(0.3, 0.0, -PI + eps, 0.0);
+        let e1 = c.update(0.3, 0.0, PI - eps, 0.0).unwrap();
+        let e2 = d.update(0.3, 0.0, -PI + eps, 0.0).unwrap();
         prop_assert!((e1 - e2).abs() <= scale * 1.01);
     }
 
-    /// Heading autopilot: a non-finite input is refused by `try_update` and the
-    /// integrator is unchanged (the unchecked `update` would poison it with NaN).
+    /// Heading autopilot: a non-finite input is refused by `update` and the
+    /// integrator is unchanged (it would otherwise be poisoned with NaN).
     #[test]
     fn heading_pd_refuses_non_finite(v in bad(), which in 0usize..4) {
         let mut a = HeadingPd::new(50.0, 0.1, 0.05, 0.8, 0.1).unwrap().with_integral(0.001).unwrap();
-        a.update(0.2, 0.0, 0.0, 0.0);
+        a.update(0.2, 0.0, 0.0, 0.0).unwrap();
         let before = a;
         let mut x = [0.2, 0.0, 0.0, 0.0];
         x[which] = v;
-        let e = a.try_update(x[0], x[1], x[2], x[3]).unwrap_err();
+        let e = a.update(x[0], x[1], x[2], x[3]).unwrap_err();
         prop_assert!(matches!(e, ControlError::NonFinite { .. }), "{e}");
         prop_assert_eq!(a, before);
-        prop_assert!(a.try_update(0.2, 0.0, 0.0, 0.0).unwrap().is_finite());
+        prop_assert!(a.update(0.2, 0.0, 0.0, 0.0).unwrap().is_finite());
     }
 
     /// DP PID and surge-speed controllers: a non-finite input is refused by
-    /// `try_update`, naming it, and the integrator is unchanged.
+    /// `update`, naming it, and the integrator is unchanged.
     #[test]
     fn dp_and_speed_refuse_non_finite(v in bad(), which in 0usize..12) {
         let g = DpGains::from_matrices(Matrix3::identity(), Matrix3::identity(), Matrix3::identity()).unwrap();
         let mut c = DpPid::new(g, [10.0; 3], 0.1).unwrap();
         let z = Vector3::new(1.0, -1.0, 0.2);
-        c.update(&z, &Vector3::zeros(), &Vector3::zeros(), &Vector3::zeros());
+        c.update(&z, &Vector3::zeros(), &Vector3::zeros(), &Vector3::zeros()).unwrap();
         let before = c;
         let mut x = [z, Vector3::zeros(), Vector3::zeros(), Vector3::zeros()];
         x[which / 3][which % 3] = v;
-        let e = c.try_update(&x[0], &x[1], &x[2], &x[3]).unwrap_err();
+        let e = c.update(&x[0], &x[1], &x[2], &x[3]).unwrap_err();
         let names = ["eta", "nu", "eta_d", "eta_d_dot"];
         prop_assert!(e.to_string().contains(&format!("{}[{}]", names[which / 3], which % 3)), "{}", e);
         prop_assert_eq!(&c, &before);
         let mut s = SurgeSpeed::new(1e5, 1e3, 0.1, 0.1).unwrap();
-        s.update(1.0, 2.0, 0.0);
+        s.update(1.0, 2.0, 0.0).unwrap();
         let before = s;
         let mut y = [1.0, 2.0, 0.0];
         y[which % 3] = v;
-        prop_assert!(s.try_update(y[0], y[1], y[2]).is_err());
+        prop_assert!(s.update(y[0], y[1], y[2]).is_err());
         prop_assert_eq!(&s, &before);
     }
 
@@ -459,8 +459,8 @@ proptest! {
         let mut a = DpPid::new(g, [1e9; 3], 0.1).unwrap();
         let mut b = DpPid::new(g, [1e9; 3], 0.1).unwrap();
         let eta_d = Vector3::new(0.0, 0.0, PI - 1e-3);
-        let t1 = a.update(&Vector3::new(x, y, PI - eps), &Vector3::zeros(), &eta_d, &Vector3::zeros());
-        let t2 = b.update(&Vector3::new(x, y, -PI + eps), &Vector3::zeros(), &eta_d, &Vector3::zeros());
+        let t1 = a.update(&Vector3::new(x, y, PI - eps), &Vector3::zeros(), &eta_d, &Vector3::zeros()).unwrap();
+        let t2 = b.update(&Vector3::new(x, y, -PI + eps), &Vector3::zeros(), &eta_d, &Vector3::zeros()).unwrap();
         let tol = 1e4 * (x.hypot(y) + 1.0) * 4.0 * eps + 1e-6;
         prop_assert!((t1 - t2).norm() <= tol, "τ jumps {t1} → {t2}");
     }

@@ -25,7 +25,7 @@ fn bench(c: &mut Criterion) {
         let (mut eta, mut nu) = (Vector3::new(5.0, -5.0, 0.2), Vector3::zeros());
         let zero = Vector3::zeros();
         b.iter(|| {
-            let tau = pid.update(&eta, &nu, &zero, &zero);
+            let tau = pid.update(&eta, &nu, &zero, &zero).unwrap();
             let nu_dot = m_inv * (tau - d * nu);
             eta += yaw3(eta[2]) * nu * h;
             nu += nu_dot * h;

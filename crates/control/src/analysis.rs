@@ -2,7 +2,7 @@
 //! equilibrium and the eigenvalues of the Jacobian, so every design can be
 //! held against the poles it promised.
 
-use crate::error::{ControlError, positive};
+use crate::error::{ControlError, finite, positive};
 use nalgebra::{Complex, Dim, Matrix, RawStorage, SMatrix, SVector};
 
 /// The Jacobian `A = ∂f/∂x` at `x0` by central differences:
@@ -13,8 +13,8 @@ use nalgebra::{Complex, Dim, Matrix, RawStorage, SMatrix, SVector};
 ///
 /// # Errors
 /// [`ControlError::NotPositive`] for a non-positive `rel_step` or scale;
-/// [`ControlError::NonFinite`] if `f` returns a non-finite value (naming the
-/// Jacobian entry `A(i,j)`, 1-based).
+/// [`ControlError::NonFinite`] for a non-finite `x0[j]`, or if `f` returns a
+/// non-finite value (naming the Jacobian entry `A(i,j)`, 1-based).
 pub fn jacobian<const N: usize>(
     mut f: impl FnMut(&SVector<f64, N>) -> SVector<f64, N>,
     x0: &SVector<f64, N>,
@@ -25,6 +25,7 @@ pub fn jacobian<const N: usize>(
     let mut a = SMatrix::<f64, N, N>::zeros();
     for j in 0..N {
         positive(&format!("scale[{j}]"), scale[j])?;
+        finite(&format!("x0[{j}]"), x0[j])?;
         let d = rel_step * x0[j].abs().max(scale[j]);
         let (mut xp, mut xm) = (*x0, *x0);
         xp[j] += d;
@@ -80,6 +81,7 @@ pub fn closed_loop_poles<const N: usize>(
 }
 
 /// The two roots of `s² + 2ζω s + ω² = 0` (rad/s): `−ζω ± ω√(ζ²−1)`.
+/// A pure formula: NaN in `omega` or `zeta` propagates into the roots.
 pub fn second_order_poles(omega: f64, zeta: f64) -> [Complex<f64>; 2] {
     let disc = zeta * zeta - 1.0;
     if disc >= 0.0 {
@@ -101,9 +103,11 @@ pub fn omega_zeta(s: Complex<f64>) -> (f64, f64) {
 /// The worst mismatch between two pole sets of equal size: each pole of
 /// `designed` is paired greedily with the nearest unused pole of `actual`,
 /// and the largest relative distance `|s_a − s_d| / |s_d|` is returned
-/// (`f64::INFINITY` if the sizes differ).
+/// (`f64::INFINITY` if the sizes differ or any pole is NaN or infinite, so a
+/// non-finite pole can never pass a `mismatch < tol` test).
 pub fn pole_mismatch(designed: &[Complex<f64>], actual: &[Complex<f64>]) -> f64 {
-    if designed.len() != actual.len() {
+    let finite = |p: &Complex<f64>| p.re.is_finite() && p.im.is_finite();
+    if designed.len() != actual.len() || !designed.iter().chain(actual).all(finite) {
         return f64::INFINITY;
     }
     let mut used = vec![false; actual.len()];
@@ -155,6 +159,10 @@ mod tests {
         let (w, z) = omega_zeta(Complex::new(-0.6, 0.8));
         assert!((w - 1.0).abs() < 1e-15 && (z - 0.6).abs() < 1e-15);
         assert!(pole_mismatch(&want, &e) == f64::INFINITY);
+        // A NaN pole is never a match (NaN distances would otherwise be skipped by `max`).
+        let nan = [Complex::new(-1.0, 0.0), Complex::new(-2.0, 0.0), Complex::new(f64::NAN, 0.0)];
+        assert_eq!(pole_mismatch(&want, &nan), f64::INFINITY);
+        assert_eq!(pole_mismatch(&nan, &want), f64::INFINITY);
     }
 
     #[test]
@@ -166,6 +174,10 @@ mod tests {
         }
         assert!(jacobian(g, &Vector2::new(1.0, 1.0), &Vector2::repeat(1.0), 0.0).is_err());
         assert!(jacobian(g, &Vector2::new(1.0, 1.0), &Vector2::new(1.0, -1.0), 1e-6).is_err());
+        // f ignores x, so only the check on x0 can refuse a NaN equilibrium.
+        let e =
+            jacobian(|_: &Vector2<f64>| Vector2::zeros(), &Vector2::new(1.0, f64::NAN), &Vector2::repeat(1.0), 1e-6);
+        assert!(matches!(e, Err(ControlError::NonFinite { ref what, .. }) if what == "x0[1]"), "{e:?}");
         let mut m = Matrix3::<f64>::identity();
         m[(2, 1)] = f64::NAN;
         assert!(matches!(eigenvalues(&m), Err(ControlError::Math(_))));

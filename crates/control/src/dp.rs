@@ -35,7 +35,7 @@
 //! symmetric (`M3 diag(ω²)` is symmetric only if `ω₂ = ω₃` or `M3` is
 //! diagonal in sway–yaw); pole placement does not need symmetry.
 
-use crate::error::{ControlError, finite, limit, positive, sym_part_definite};
+use crate::error::{ControlError, finite, limit, no_overflow, positive, sym_part_definite};
 use keel_math::{rotation::yaw3, sat, ssa, validate};
 use nalgebra::{Matrix3, Vector3};
 
@@ -60,9 +60,10 @@ impl DpGains {
     /// # Errors
     /// [`ControlError::NotPositive`] for a non-positive ω or ζ;
     /// [`ControlError::Math`] if `M3` is not finite, symmetric and positive
-    /// definite or `D3` is not finite; [`ControlError::NotPositiveDefinite`] if
-    /// the symmetric part of the resulting stiffness `Kp` or total damping
-    /// `D3 + Kd` is not positive definite.
+    /// definite or `D3` is not finite (also if a resulting gain overflows);
+    /// [`ControlError::NotPositiveDefinite`] if the symmetric part of the
+    /// resulting stiffness `Kp` or total damping `D3 + Kd` is not positive
+    /// definite.
     pub fn pole_placement(
         m3: &Matrix3<f64>,
         d3: &Matrix3<f64>,
@@ -85,7 +86,9 @@ impl DpGains {
         let damping = m3 * c;
         sym_part_definite(&kp, "Kp", false)?;
         sym_part_definite(&damping, "D3 + Kd", false)?;
-        Ok(Self { kp, kd: damping - d3, ki: Matrix3::zeros() })
+        let kd = damping - d3;
+        validate::ensure_finite(&kd, "Kd")?;
+        Ok(Self { kp, kd, ki: Matrix3::zeros() })
     }
 
     /// Gains given directly (body axes).
@@ -108,12 +111,15 @@ impl DpGains {
     /// [`DpGains::pole_placement`]).
     ///
     /// # Errors
-    /// [`ControlError::NotPositive`] for a non-positive ω.
+    /// [`ControlError::NotPositive`] for a non-positive or non-finite ω;
+    /// [`ControlError::Math`] naming the entry `Ki(i,j)` if the product
+    /// overflows.
     pub fn with_integral_rule(self, omega: [f64; 3]) -> Result<Self, ControlError> {
         for (i, w) in omega.iter().enumerate() {
             positive(&format!("omega[{i}]"), *w)?;
         }
         let ki = self.kp * Matrix3::from_diagonal(&Vector3::new(omega[0], omega[1], omega[2])) / 10.0;
+        validate::ensure_finite(&ki, "Ki")?;
         Ok(Self { ki, ..self })
     }
 
@@ -135,6 +141,11 @@ impl DpGains {
     /// The PD regulation law, heading-independent form of eq. (44):
     /// `τ = −Kp Rᵀ(ψ) η̃ − Kd ν` with `η̃ = η − η_d` (NED, heading error through
     /// `ssa`), `ν` body velocity. Returns body `τ = [X, Y, N]`. No allocation.
+    ///
+    /// A pure evaluation of the law (no state, no checks), shaped for
+    /// linearisation with [`crate::analysis::closed_loop_poles`]: a NaN or
+    /// infinite input propagates into `τ`. A control loop should use the
+    /// checked, stateful [`DpPid::update`].
     pub fn tau(&self, eta: &Vector3<f64>, nu: &Vector3<f64>, eta_d: &Vector3<f64>) -> Vector3<f64> {
         let e = error_ned(eta, eta_d);
         -(self.kp * (yaw3(eta[2]).transpose() * e)) - self.kd * nu
@@ -143,7 +154,8 @@ impl DpGains {
     /// Eq. (44) as printed, with the stiffness held as a constant NED matrix:
     /// `τ = −Rᵀ(ψ) Kp η̃ − Kd ν`, where `Kd ν = Rᵀ(ψ) Kd,NED η̇` with the guide's
     /// `Kd,NED = R Kd* Rᵀ`. Its closed-loop poles depend on the heading (see
-    /// the module doc); kept so the difference can be shown.
+    /// the module doc); kept so the difference can be shown. Like
+    /// [`Self::tau`], unchecked: a non-finite input propagates.
     pub fn tau_eq44(&self, eta: &Vector3<f64>, nu: &Vector3<f64>, eta_d: &Vector3<f64>) -> Vector3<f64> {
         let e = error_ned(eta, eta_d);
         -(yaw3(eta[2]).transpose() * (self.kp * e)) - self.kd * nu
@@ -151,6 +163,7 @@ impl DpGains {
 }
 
 /// `η − η_d` with the heading difference wrapped by `ssa` (NED; m, m, rad).
+/// A pure primitive: a non-finite entry propagates (NaN stays NaN).
 pub fn error_ned(eta: &Vector3<f64>, eta_d: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(eta[0] - eta_d[0], eta[1] - eta_d[1], ssa(eta[2] - eta_d[2]))
 }
@@ -189,13 +202,20 @@ impl DpPid {
         Ok(Self { gains, tau_max: Vector3::from(tau_max), h, z: Vector3::zeros() })
     }
 
-    /// [`Self::update`] with its inputs checked first: every entry of `eta`,
-    /// `nu`, `eta_d`, `eta_d_dot` must be finite, so one bad sample cannot put
-    /// NaN into the integrator (the unchecked `update` would keep it forever).
+    /// One control step: the saturated body `τ` for position/heading `eta`
+    /// (NED), body velocity `nu`, set-point `eta_d` and its NED rate
+    /// `eta_d_dot` (zero for regulation; from a [`crate::reference`] model for
+    /// set-point changes). The output uses the integrator as it stood; it is
+    /// then advanced by `h η̃` unless that would increase the saturation
+    /// excess. No allocation.
     ///
     /// # Errors
-    /// [`ControlError::NonFinite`] naming the entry, e.g. `"nu[2]"`; the controller is then unchanged.
-    pub fn try_update(
+    /// [`ControlError::NonFinite`] naming the entry, e.g. `"nu[2]"`, if an input
+    /// is NaN or infinite, so one bad sample cannot put NaN into the integrator;
+    /// [`ControlError::Overflow`] (`"tau[i]"`, `"integral[i]"`) if finite but
+    /// huge inputs would make the command or the integrator non-finite. On
+    /// error the controller is unchanged.
+    pub fn update(
         &mut self,
         eta: &Vector3<f64>,
         nu: &Vector3<f64>,
@@ -209,32 +229,19 @@ impl DpPid {
                 }
             }
         }
-        Ok(self.update(eta, nu, eta_d, eta_d_dot))
-    }
-
-    /// One control step: the saturated body `τ` for position/heading `eta`
-    /// (NED), body velocity `nu`, set-point `eta_d` and its NED rate
-    /// `eta_d_dot` (zero for regulation; from a [`crate::reference`] model for
-    /// set-point changes). The output uses the integrator as it stood; it is
-    /// then advanced by `h η̃` unless that would increase the saturation
-    /// excess. No allocation.
-    pub fn update(
-        &mut self,
-        eta: &Vector3<f64>,
-        nu: &Vector3<f64>,
-        eta_d: &Vector3<f64>,
-        eta_d_dot: &Vector3<f64>,
-    ) -> Vector3<f64> {
         let rt = yaw3(eta[2]).transpose();
         let e = error_ned(eta, eta_d);
         let pd = -(self.gains.kp * (rt * e)) - self.gains.kd * (nu - rt * eta_d_dot);
         let old = pd - self.gains.ki * (rt * self.z);
         let z_new = self.z + e * self.h;
         let new = pd - self.gains.ki * (rt * z_new);
+        ensure_no_overflow3("tau", &old)?;
+        ensure_no_overflow3("integral", &z_new)?;
+        ensure_no_overflow3("tau", &new)?;
         if excess(&new, &self.tau_max) <= excess(&old, &self.tau_max) {
             self.z = z_new;
         }
-        Vector3::new(sat(old[0], self.tau_max[0]), sat(old[1], self.tau_max[1]), sat(old[2], self.tau_max[2]))
+        Ok(Vector3::new(sat(old[0], self.tau_max[0]), sat(old[1], self.tau_max[1]), sat(old[2], self.tau_max[2])))
     }
 
     /// The integrator state `∫η̃ dt` (NED; m·s, m·s, rad·s).
@@ -261,6 +268,14 @@ impl DpPid {
 /// How far `tau` lies outside `[-max, max]`, each channel scaled by its limit.
 fn excess(tau: &Vector3<f64>, max: &Vector3<f64>) -> f64 {
     (0..3).map(|i| ((tau[i].abs() - max[i]).max(0.0) / max[i]).min(f64::MAX)).sum()
+}
+
+/// Checks a computed 3-vector for overflow, naming the entry `what[i]`.
+fn ensure_no_overflow3(what: &str, v: &Vector3<f64>) -> Result<(), ControlError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => no_overflow(&format!("{what}[{i}]"), v[i]).map(|_| ()),
+        None => Ok(()),
+    }
 }
 
 /// Checks a user-supplied 3-vector for finiteness, naming it.
@@ -396,7 +411,7 @@ mod tests {
             let m_inv = m.try_inverse().unwrap();
             let mut zmax = Vec::new();
             for k in 0..4000 {
-                let tau = pid.update(&eta, &nu, &Vector3::zeros(), &Vector3::zeros());
+                let tau = pid.update(&eta, &nu, &Vector3::zeros(), &Vector3::zeros()).unwrap();
                 let tau_applied = Vector3::new(sat(tau[0], limit[0]), sat(tau[1], limit[1]), sat(tau[2], limit[2]));
                 nu += m_inv * (tau_applied + disturbance - d * nu) * h;
                 eta += yaw3(eta[2]) * nu * h;

@@ -23,6 +23,27 @@ pub enum ControlError {
         /// The offending value.
         value: f64,
     },
+    /// Finite inputs so large in magnitude that a gain, a command or a
+    /// controller state would overflow to ±∞ (or become NaN through ∞ − ∞).
+    #[error("{what} overflows ({value}): the inputs are too large in magnitude")]
+    Overflow {
+        /// Which result, e.g. `"Kp"` or `"tau[1]"`.
+        what: String,
+        /// The non-finite result.
+        value: f64,
+    },
+    /// A fixed-step discretisation whose sample time is too long for the
+    /// dynamics it integrates: the step's amplification of the fastest mode is
+    /// not below 1, so the sampled filter would diverge.
+    #[error("h = {h} s is too long for {what}: the RK4 step amplifies its fastest mode by {radius:.3} (must be < 1)")]
+    UnstableStep {
+        /// Which filter, e.g. `"reference model DOF 2"`.
+        what: String,
+        /// The sample time (s).
+        h: f64,
+        /// Largest `|R(hλ)|` over the filter's poles `λ` (`R` the RK4 stability function).
+        radius: f64,
+    },
     /// A gain or damping matrix whose symmetric part must be positive
     /// (semi)definite is not.
     #[error("{what} is not positive {kind}definite: smallest eigenvalue of its symmetric part {min_eig:e}")]
@@ -59,6 +80,11 @@ pub(crate) fn limit(what: &str, x: f64) -> Result<f64, ControlError> {
 /// `Ok(x)` if `x` is finite, else [`ControlError::NonFinite`].
 pub(crate) fn finite(what: &str, x: f64) -> Result<f64, ControlError> {
     if x.is_finite() { Ok(x) } else { Err(ControlError::NonFinite { what: what.into(), value: x }) }
+}
+
+/// `Ok(x)` if the computed `x` is finite, else [`ControlError::Overflow`].
+pub(crate) fn no_overflow(what: &str, x: f64) -> Result<f64, ControlError> {
+    if x.is_finite() { Ok(x) } else { Err(ControlError::Overflow { what: what.into(), value: x }) }
 }
 
 /// Checks that the symmetric part of `a` is positive definite (`semi = false`)

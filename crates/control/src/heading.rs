@@ -19,7 +19,7 @@
 //! `−Ki ∫ψ̃ dt` rejects a constant rudder offset; the rule `Ki = ω₀ Kp / 10`
 //! keeps it well below the PD poles.
 
-use crate::error::{ControlError, finite, limit, positive};
+use crate::error::{ControlError, finite, limit, no_overflow, positive};
 use keel_math::{sat, ssa};
 
 /// Heading PD gains from the Nomoto model: returns `(Kp, Kd)` (rad/rad,
@@ -27,13 +27,16 @@ use keel_math::{sat, ssa};
 /// frequency `omega0` (rad/s) and damping `zeta`. See the module doc.
 ///
 /// # Errors
-/// [`ControlError::NotPositive`] unless every argument is finite and positive.
+/// [`ControlError::NotPositive`] unless every argument is finite and positive;
+/// [`ControlError::Overflow`] if a gain overflows (e.g. `T = 1e300`, `K = 1e-300`).
 pub fn pd_gains(t: f64, k: f64, omega0: f64, zeta: f64) -> Result<(f64, f64), ControlError> {
     positive("T", t)?;
     positive("K", k)?;
     positive("omega0", omega0)?;
     positive("zeta", zeta)?;
-    Ok((omega0 * omega0 * t / k, (2.0 * zeta * omega0 * t - 1.0) / k))
+    let kp = no_overflow("Kp", omega0 * omega0 * t / k)?;
+    let kd = no_overflow("Kd", (2.0 * zeta * omega0 * t - 1.0) / k)?;
+    Ok((kp, kd))
 }
 
 /// A stateful heading PD/PID autopilot (rad in, rudder angle rad out).
@@ -95,33 +98,31 @@ impl HeadingPd {
     }
 
     /// One step: rudder angle δ (rad) for heading `psi`, yaw rate `r`,
-    /// desired heading `psi_d` and desired yaw rate `r_d` (rad, rad/s).
-    /// `ψ̃ = ssa(ψ − ψ_d)`. The output uses the integrator as it stood; it is
-    /// then advanced by `h ψ̃` unless that would push a saturated rudder further.
-    pub fn update(&mut self, psi: f64, r: f64, psi_d: f64, r_d: f64) -> f64 {
-        let e = ssa(psi - psi_d);
+    /// desired heading `psi_d` and desired yaw rate `r_d` (rad, rad/s),
+    /// `δ = sat(−Kp ψ̃ − Kd (r − r_d) − Ki z)` with `ψ̃ = ssa(ψ − ψ_d)`. The output
+    /// uses the integrator `z` as it stood; it is then advanced by `h ψ̃` unless
+    /// that would push a saturated rudder further.
+    ///
+    /// # Errors
+    /// [`ControlError::NonFinite`] naming the input (`"psi"`, `"r"`, `"psi_d"`,
+    /// `"r_d"`) if one is NaN or infinite, so a bad sensor sample cannot put NaN
+    /// into the integrator; [`ControlError::Overflow`] if finite but huge inputs
+    /// would make the command or the integrator non-finite. On error the
+    /// autopilot is unchanged.
+    pub fn update(&mut self, psi: f64, r: f64, psi_d: f64, r_d: f64) -> Result<f64, ControlError> {
+        for (what, v) in [("psi", psi), ("r", r), ("psi_d", psi_d), ("r_d", r_d)] {
+            finite(what, v)?;
+        }
+        let e = no_overflow("ssa(psi - psi_d)", ssa(psi - psi_d))?;
         let pd = -self.kp * e - self.kd * (r - r_d);
-        let old = pd - self.ki * self.z;
-        let z_new = self.z + self.h * e;
-        let new = pd - self.ki * z_new;
+        let old = no_overflow("delta", pd - self.ki * self.z)?;
+        let z_new = no_overflow("integral", self.z + self.h * e)?;
+        let new = no_overflow("delta", pd - self.ki * z_new)?;
         let over = |d: f64| (d.abs() - self.delta_max).max(0.0);
         if over(new) <= over(old) {
             self.z = z_new;
         }
-        sat(old, self.delta_max)
-    }
-
-    /// [`Self::update`] with its inputs checked first: `psi`, `r`, `psi_d`, `r_d`
-    /// (rad, rad/s) must be finite, so a bad sensor sample cannot put NaN into
-    /// the integrator (the unchecked `update` would, and every later command with it).
-    ///
-    /// # Errors
-    /// [`ControlError::NonFinite`] naming the input; the autopilot is then unchanged.
-    pub fn try_update(&mut self, psi: f64, r: f64, psi_d: f64, r_d: f64) -> Result<f64, ControlError> {
-        for (what, v) in [("psi", psi), ("r", r), ("psi_d", psi_d), ("r_d", r_d)] {
-            finite(what, v)?;
-        }
-        Ok(self.update(psi, r, psi_d, r_d))
+        Ok(sat(old, self.delta_max))
     }
 
     /// The integrator `∫ψ̃ dt` (rad·s).
@@ -159,12 +160,12 @@ mod tests {
         let mut ap = HeadingPd::new(t, k, 0.1, 1.0, h).unwrap();
         let (mut psi, mut r) = (170f64.to_radians(), 0.0);
         let psi_d = -170f64.to_radians();
-        let mut last = ap.update(psi, r, psi_d, 0.0);
+        let mut last = ap.update(psi, r, psi_d, 0.0).unwrap();
         let first = last;
         let (mut max_jump, mut max_abs) = (0.0_f64, 0.0_f64);
         let mut travelled = 0.0;
         for _ in 0..3000 {
-            let delta = ap.update(psi, r, psi_d, 0.0);
+            let delta = ap.update(psi, r, psi_d, 0.0).unwrap();
             max_jump = max_jump.max((delta - last).abs());
             max_abs = max_abs.max(delta.abs());
             last = delta;
@@ -191,7 +192,7 @@ mod tests {
         let (mut psi, mut r) = (0.0_f64, 0.0_f64);
         let offset = 0.02; // rad of rudder bias
         for _ in 0..20000 {
-            let delta = ap.update(psi, r, 0.3, 0.0);
+            let delta = ap.update(psi, r, 0.3, 0.0).unwrap();
             r += h * (k * (delta + offset) - r) / t;
             psi += h * r;
         }
@@ -202,7 +203,7 @@ mod tests {
         let (mut psi, mut r) = (0.0_f64, 0.0_f64);
         let mut checkpoints = Vec::new();
         for i in 0..20000 {
-            let delta = sat_ap.update(psi, r, 0.5, 0.0);
+            let delta = sat_ap.update(psi, r, 0.5, 0.0).unwrap();
             r += h * (k * (delta - 0.02) - r) / t; // bias beats the rudder
             psi += h * r;
             if i % 5000 == 4999 {

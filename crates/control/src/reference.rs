@@ -13,10 +13,11 @@
 //! For the heading, `r − x_d` is taken through `ssa` and `x_d` is kept in
 //! `[-π, π)`, so a command across ±π turns the short way.
 
+use crate::analysis::second_order_poles;
 use crate::dp::ensure_finite3;
 use crate::error::{ControlError, positive};
 use keel_math::{integrate::rk4_step, ssa};
-use nalgebra::{Vector3, vector};
+use nalgebra::{Complex, Vector3, vector};
 
 /// The third-order reference model for `[x, y, ψ]` (NED; m, m, rad).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -36,22 +37,45 @@ impl ReferenceModel3 {
     ///
     /// # Errors
     /// [`ControlError::NotPositive`] for a non-positive ω, ζ or `h`;
-    /// [`ControlError::NonFinite`] for a non-finite `eta0`.
+    /// [`ControlError::NonFinite`] for a non-finite `eta0`;
+    /// [`ControlError::UnstableStep`] if `h` is so long that the RK4 step of a
+    /// DOF is unstable (`|R(hλ)| ≥ 1` for a pole λ, with the RK4 stability
+    /// function `R(z) = 1 + z + z²/2 + z³/6 + z⁴/24`), which also refuses
+    /// absurdly large ω.
     pub fn new(omega: [f64; 3], zeta: [f64; 3], h: f64, eta0: [f64; 3]) -> Result<Self, ControlError> {
         for i in 0..3 {
             positive(&format!("omega[{i}]"), omega[i])?;
             positive(&format!("zeta[{i}]"), zeta[i])?;
         }
         positive("h", h)?;
+        for i in 0..3 {
+            let [a, b] = second_order_poles(omega[i], zeta[i]);
+            let radius = [Complex::new(-omega[i], 0.0), a, b]
+                .iter()
+                .map(|&p| rk4_amplification(p * h))
+                .fold(0.0_f64, |m, r| if r.is_nan() { f64::INFINITY } else { m.max(r) });
+            if radius >= 1.0 {
+                return Err(ControlError::UnstableStep { what: format!("reference model DOF {i}"), h, radius });
+            }
+        }
         ensure_finite3("eta0", &eta0)?;
         let mut pos = Vector3::from(eta0);
         pos[2] = ssa(pos[2]);
         Ok(Self { omega, zeta, h, pos, vel: Vector3::zeros(), acc: Vector3::zeros() })
     }
 
-    /// Advances the filter by `h` towards the set-point `r` (NED) and returns
-    /// `(η_d, η̇_d, η̈_d)`.
-    pub fn update(&mut self, r: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+    /// Advances the filter by `h` towards the set-point `r` (NED; m, m, rad)
+    /// and returns `(η_d, η̇_d, η̈_d)`.
+    ///
+    /// # Errors
+    /// [`ControlError::NonFinite`] naming the entry (`"r[2]"`) if a set-point
+    /// is NaN or infinite; [`ControlError::Overflow`] (`"eta_d[i]"`,
+    /// `"eta_d_dot[i]"`, `"eta_d_ddot[i]"`) if a finite but huge set-point would
+    /// make the filter state non-finite. On error the filter is unchanged.
+    #[allow(clippy::type_complexity)]
+    pub fn update(&mut self, r: &Vector3<f64>) -> Result<(Vector3<f64>, Vector3<f64>, Vector3<f64>), ControlError> {
+        ensure_finite3("r", &[r[0], r[1], r[2]])?;
+        let (mut pos, mut vel, mut acc) = (self.pos, self.vel, self.acc);
         for i in 0..3 {
             let (w, z) = (self.omega[i], self.zeta[i]);
             let target = r[i];
@@ -60,18 +84,31 @@ impl ReferenceModel3 {
                 let e = if heading { ssa(target - s[0]) } else { target - s[0] };
                 vector![s[1], s[2], w.powi(3) * e - (2.0 * z + 1.0) * w * s[2] - (2.0 * z + 1.0) * w * w * s[1]]
             };
-            let s = rk4_step(f, 0.0, &vector![self.pos[i], self.vel[i], self.acc[i]], self.h);
-            self.pos[i] = if heading { ssa(s[0]) } else { s[0] };
-            self.vel[i] = s[1];
-            self.acc[i] = s[2];
+            let s = rk4_step(f, 0.0, &vector![pos[i], vel[i], acc[i]], self.h);
+            for (name, v) in [("eta_d", s[0]), ("eta_d_dot", s[1]), ("eta_d_ddot", s[2])] {
+                if !v.is_finite() {
+                    return Err(ControlError::Overflow { what: format!("{name}[{i}]"), value: v });
+                }
+            }
+            pos[i] = if heading { ssa(s[0]) } else { s[0] };
+            vel[i] = s[1];
+            acc[i] = s[2];
         }
-        (self.pos, self.vel, self.acc)
+        (self.pos, self.vel, self.acc) = (pos, vel, acc);
+        Ok((pos, vel, acc))
     }
 
     /// Current `(η_d, η̇_d, η̈_d)` without advancing.
     pub fn state(&self) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
         (self.pos, self.vel, self.acc)
     }
+}
+
+/// `|R(z)|` for the RK4 stability function `R(z) = 1 + z + z²/2 + z³/6 + z⁴/24`:
+/// the factor by which one step of length `h` scales the mode `e^{λt}`, `z = hλ`.
+fn rk4_amplification(z: Complex<f64>) -> f64 {
+    let one = Complex::new(1.0, 0.0);
+    (one + z * (one + z * (one / 2.0 + z * (one / 6.0 + z / 24.0)))).norm()
 }
 
 #[cfg(test)]
@@ -94,7 +131,7 @@ mod tests {
         let r = Vector3::new(10.0, -4.0, 0.5);
         let mut vmax = 0.0_f64;
         for _ in 0..4000 {
-            let (_, v, _) = rm.update(&r);
+            let (_, v, _) = rm.update(&r).unwrap();
             vmax = vmax.max(v[0].abs());
         }
         let (pos, vel, _) = rm.state();
@@ -108,7 +145,7 @@ mod tests {
         let r = Vector3::new(0.0, 0.0, -175f64.to_radians());
         let mut min_rate = 0.0_f64;
         for _ in 0..4000 {
-            let (_, v, _) = rm.update(&r);
+            let (_, v, _) = rm.update(&r).unwrap();
             min_rate = min_rate.min(v[2]);
         }
         assert!(min_rate >= -1e-12, "turned to port: {min_rate}");
@@ -120,5 +157,32 @@ mod tests {
         assert!(ReferenceModel3::new([0.05, 0.0, 0.05], [1.0; 3], 0.5, [0.0; 3]).is_err());
         assert!(ReferenceModel3::new([0.05; 3], [1.0; 3], 0.5, [0.0, f64::NAN, 0.0]).is_err());
         assert!(ReferenceModel3::new([0.05; 3], [1.0; 3], -0.5, [0.0; 3]).is_err());
+    }
+
+    /// The RK4 stability bound: on the real axis R(z) crosses 1 in modulus at
+    /// z ≈ −2.785; a step just inside is accepted, one just outside refused.
+    #[test]
+    fn unstable_sample_time_is_refused() {
+        assert!(rk4_amplification(Complex::new(-2.78, 0.0)) < 1.0);
+        assert!(rk4_amplification(Complex::new(-2.79, 0.0)) > 1.0);
+        assert!(rk4_amplification(Complex::new(0.0, 2.8)) < 1.0);
+        assert!(rk4_amplification(Complex::new(0.0, 2.9)) > 1.0);
+        // ζ = 1: poles −ω (triple); ω h = 2.7 is stable, 2.9 is not.
+        assert!(ReferenceModel3::new([2.7; 3], [1.0; 3], 1.0, [0.0; 3]).is_ok());
+        let e = ReferenceModel3::new([0.05, 2.9, 0.05], [1.0; 3], 1.0, [0.0; 3]).unwrap_err();
+        assert!(matches!(e, ControlError::UnstableStep { ref what, .. } if what == "reference model DOF 1"), "{e}");
+        // The divergence the check prevents: ω h = 2.9 grows without bound.
+        let mut s = Vector3::new(1.0, 0.0, 0.0);
+        let (w, z) = (2.9_f64, 1.0_f64);
+        for _ in 0..200 {
+            s = rk4_step(
+                |_, s: &Vector3<f64>| vector![s[1], s[2], -w.powi(3) * s[0] - (2.0 * z + 1.0) * w * (s[2] + w * s[1])],
+                0.0,
+                &s,
+                1.0,
+            );
+        }
+        assert!(s.norm() > 1e3, "{s}");
+        assert!(ReferenceModel3::new([1e200; 3], [1.0; 3], 0.1, [0.0; 3]).is_err());
     }
 }

@@ -13,7 +13,7 @@
 //! `z(0) = 0`: exponential convergence at rate λ. The mass multiplies the
 //! commanded acceleration once, in `τ = m a` (not also inside `a`).
 
-use crate::error::{ControlError, finite, limit, positive};
+use crate::error::{ControlError, finite, limit, no_overflow, positive};
 use keel_math::sat;
 
 /// The feedback-linearising PI surge-speed controller (m/s in, N out).
@@ -36,7 +36,8 @@ impl SurgeSpeed {
     /// # Errors
     /// [`ControlError::NotPositive`] if `m`, `lambda` or `h` is not finite and
     /// positive; [`ControlError::NonFinite`] if `d` is not finite, and
-    /// `NotPositive` if it is negative.
+    /// `NotPositive` if it is negative; [`ControlError::Overflow`] if
+    /// `Ki = λ²` overflows.
     pub fn new(m: f64, d: f64, lambda: f64, h: f64) -> Result<Self, ControlError> {
         positive("m", m)?;
         finite("d", d)?;
@@ -45,7 +46,9 @@ impl SurgeSpeed {
         }
         positive("lambda", lambda)?;
         positive("h", h)?;
-        Ok(Self { m, d, kp: 2.0 * lambda, ki: lambda * lambda, h, tau_max: f64::INFINITY, z: 0.0 })
+        let kp = no_overflow("Kp", 2.0 * lambda)?;
+        let ki = no_overflow("Ki", lambda * lambda)?;
+        Ok(Self { m, d, kp, ki, h, tau_max: f64::INFINITY, z: 0.0 })
     }
 
     /// The same controller with the thrust limited to `|τ| ≤ tau_max` (N) and
@@ -73,34 +76,33 @@ impl SurgeSpeed {
         self.z
     }
 
-    /// [`Self::update`] with `u`, `u_d`, `u_d_dot` checked to be finite first, so a
-    /// bad sample cannot put NaN into the integrator.
+    /// One step: thrust `τ = sat(m (u̇_d − Kp ũ − Ki z) + d|u|u)` (N) for surge
+    /// speed `u`, desired speed `u_d` (m/s) and its rate `u_d_dot` (m/s²),
+    /// `ũ = u − u_d`. The output uses the integrator as it stood (`z_k`); then
+    /// `z_{k+1} = z_k + h ũ_k`, unless that would push a saturated thrust
+    /// further. With this ordering and Euler sampling the sampled error system
+    /// has its double pole exactly at `1 − λh`.
     ///
     /// # Errors
-    /// [`ControlError::NonFinite`] naming the input; the controller is then unchanged.
-    pub fn try_update(&mut self, u: f64, u_d: f64, u_d_dot: f64) -> Result<f64, ControlError> {
+    /// [`ControlError::NonFinite`] naming the input (`"u"`, `"u_d"`,
+    /// `"u_d_dot"`) if one is NaN or infinite, so a bad sample cannot put NaN
+    /// into the integrator; [`ControlError::Overflow`] if finite but huge inputs
+    /// would make the thrust or the integrator non-finite. On error the
+    /// controller is unchanged.
+    pub fn update(&mut self, u: f64, u_d: f64, u_d_dot: f64) -> Result<f64, ControlError> {
         for (what, v) in [("u", u), ("u_d", u_d), ("u_d_dot", u_d_dot)] {
             finite(what, v)?;
         }
-        Ok(self.update(u, u_d, u_d_dot))
-    }
-
-    /// One step: thrust `τ` (N) for surge speed `u`, desired speed `u_d` (m/s)
-    /// and its rate `u_d_dot` (m/s²). The output uses the integrator as it
-    /// stood (`z_k`); then `z_{k+1} = z_k + h ũ_k`, unless that would push a
-    /// saturated thrust further. With this ordering and Euler sampling the
-    /// sampled error system has its double pole exactly at `1 − λh`.
-    pub fn update(&mut self, u: f64, u_d: f64, u_d_dot: f64) -> f64 {
         let e = u - u_d;
         let tau_of = |z: f64| self.m * (u_d_dot - self.kp * e - self.ki * z) + self.d * u.abs() * u;
-        let old = tau_of(self.z);
-        let z_new = self.z + self.h * e;
-        let new = tau_of(z_new);
+        let old = no_overflow("tau", tau_of(self.z))?;
+        let z_new = no_overflow("integral", self.z + self.h * e)?;
+        let new = no_overflow("tau", tau_of(z_new))?;
         let over = |t: f64| (t.abs() - self.tau_max).max(0.0);
         if over(new) <= over(old) {
             self.z = z_new;
         }
-        sat(old, self.tau_max)
+        Ok(sat(old, self.tau_max))
     }
 }
 
@@ -113,7 +115,7 @@ mod tests {
         let mut u = u0;
         let mut out = Vec::new();
         for k in 0..(t_end / h) as usize {
-            let tau = ctrl.update(u, u_d, 0.0);
+            let tau = ctrl.update(u, u_d, 0.0).unwrap();
             let f = |x: f64| (tau - d * x.abs() * x) / m;
             let (k1, k2) = (f(u), f(u + 0.5 * h * f(u)));
             let k3 = f(u + 0.5 * h * k2);
@@ -149,7 +151,7 @@ mod tests {
         let mut free = SurgeSpeed::new(m, d, 0.2, 0.01).unwrap();
         let mut u = 0.0;
         for _ in 0..20000 {
-            let tau = sat(free.update(u, 6.0, 0.0), 5.0e4);
+            let tau = sat(free.update(u, 6.0, 0.0).unwrap(), 5.0e4);
             u += 0.01 * (tau - d * u.abs() * u) / m;
         }
         assert!(free.integral().abs() > 50.0 * z1.abs().max(1.0), "{}", free.integral());

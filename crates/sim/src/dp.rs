@@ -122,7 +122,7 @@ impl DpLoop {
     pub fn step(&mut self) -> Result<(), DpError> {
         let eta3 = Vector3::new(self.x[0], self.x[1], self.x[5]);
         let nu3 = Vector3::new(self.x[6], self.x[7], self.x[11]);
-        self.tau3 = self.pid.try_update(&eta3, &nu3, &self.setpoint, &Vector3::zeros())?;
+        self.tau3 = self.pid.update(&eta3, &nu3, &self.setpoint, &Vector3::zeros())?;
         let tau6 = self.thrust.tau6(&self.tau3);
         let (rig, current) = (&self.rig, &self.current_n);
         self.x = try_step(Method::Rk4, |_, s| rig.state_derivative(s, &tau6, current), 0.0, &self.x, self.pid.h())?;
@@ -746,7 +746,7 @@ impl ThrusterDp {
         }
         match &mut self.reference {
             Some(rm) => {
-                let (p, v, _) = rm.update(&self.setpoint);
+                let (p, v, _) = rm.update(&self.setpoint)?;
                 self.eta_d = p;
                 self.eta_d_dot = v;
             }
@@ -754,7 +754,7 @@ impl ThrusterDp {
         }
         let eta3 = Vector3::new(self.x[0], self.x[1], self.x[5]);
         let nu3 = Vector3::new(self.x[6], self.x[7], self.x[11]);
-        self.tau3 = self.pid.try_update(&eta3, &nu3, &self.eta_d, &self.eta_d_dot)?;
+        self.tau3 = self.pid.update(&eta3, &nu3, &self.eta_d, &self.eta_d_dot)?;
         self.tau6 = self.drive.apply(&self.tau3, h)?;
         let (rig, current, tau6) = (&self.rig, &self.current_n, &self.tau6);
         self.x = try_step(self.method, |_, s| rig.state_derivative(s, tau6, current), t, &self.x, h)?;

@@ -398,7 +398,7 @@ pub fn simulate_with(
                 return;
             }
         };
-        let (delta, tau) = match (heading.try_update(x[2], x[3], sp.psi_d, 0.0), speed.try_update(x[4], sp.u_d, 0.0)) {
+        let (delta, tau) = match (heading.update(x[2], x[3], sp.psi_d, 0.0), speed.update(x[4], sp.u_d, 0.0)) {
             (Ok(d), Ok(t)) => (d, t),
             (Err(e), _) | (_, Err(e)) => {
                 failure = Some(TrackingError::Control(e.to_string()));

@@ -118,7 +118,7 @@ fn check_3a() -> CheckResult {
     let mut u = 3.0;
     let mut lib = Vec::new();
     for k in 1..=1200 {
-        let tau = ctrl.update(u, 5.0, 0.0);
+        let tau = ctrl.update(u, 5.0, 0.0)?;
         u = rk4_step(|_, s: &Vector1<f64>| Vector1::new(ship.u_dot(s[0], tau)), 0.0, &Vector1::new(u), h)[0];
         lib.push((k as f64 * h, u - 5.0));
     }
