@@ -18,12 +18,13 @@ use keel_control::reference::ReferenceModel3;
 use keel_control::speed::SurgeSpeed;
 use keel_estimation::ins::{Mat9, Vec9};
 use keel_estimation::{EstimationError, HeadingObserver, InsGnss, InsGnssConfig, KalmanFilter};
-use keel_guidance::{ConstantBearing, Los};
+use keel_guidance::{ConstantBearing, GuidanceError, Los, OffsetAim, OffsetFrame, RangeBearing};
 use keel_math::rotation::{GIMBAL_MARGIN, jzyx, tzyx};
 use keel_math::validate::ensure_positive_definite;
 use keel_math::{MathError, ssa};
 use keel_models::ModelError;
 use keel_models::rig::Rig;
+use keel_models::ship::{Nomoto, Ship, Surge};
 use keel_models::thruster::{Thruster, ThrusterError, ThrusterKind, ThrusterLayout, ThrusterLimits};
 use keel_sim::ins::{InsScenario, Outlier};
 use keel_sim::tracking::TrackingConfig;
@@ -41,6 +42,22 @@ fn bad() -> impl Strategy<Value = f64> {
 /// Zero, negative, NaN or infinite: not a usable gain or time constant.
 fn not_positive() -> impl Strategy<Value = f64> {
     prop_oneof![Just(0.0), Just(-0.0), -1e300..-1e-300, Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY)]
+}
+
+/// NaN, ±∞, and finite numbers at the edges of the f64 range: ±f64::MAX,
+/// huge (1e150…1e308), tiny (1e-300, the smallest subnormal) and zero.
+fn extreme() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        bad(),
+        Just(f64::MAX),
+        Just(-f64::MAX),
+        1e150f64..1e308,
+        -1e308f64..-1e150,
+        Just(1e-300),
+        Just(-5e-324),
+        Just(f64::MIN_POSITIVE),
+        Just(0.0),
+    ]
 }
 
 fn ins_filter() -> InsGnss {
@@ -399,6 +416,8 @@ proptest! {
     /// (ψ̃ is wrapped), and so is the integrator.
     #[test]
     fn heading_pd_has_no_jump_at_pi(eps in 1e-9f64..1e-3, psi_d in -PI..PI) {
+        // ψ̃ = ssa(ψ − ψ_d) itself jumps by 2π where ψ − ψ_d crosses ±π, i.e. for ψ_d ≈ 0 here.
+        prop_assume!(psi_d.abs() > 2.0 * eps);
         let mk = || HeadingPd::new(50.0, 0.1, 0.05, 0.8, 0.1).unwrap().with_integral(0.001).unwrap();
         let (mut a, mut b) = (mk(), mk());
         let d1 = a.update(PI - eps, 0.0, psi_d, 0.0).unwrap();
@@ -550,6 +569,254 @@ proptest! {
         let c1 = los.update(&(mid + Vector2::new(0.0, e))).unwrap().chi_d;
         let c2 = los.update(&(mid - Vector2::new(0.0, e))).unwrap().chi_d;
         prop_assert!(ssa(c1 - c2).abs() <= 2.0 * e / 20.0 * 1.01 + 1e-9, "χ_d jumps {c1} → {c2}");
+    }
+}
+
+// ---------------------------------------------------------------- extreme magnitudes at update functions
+
+/// The contract every checked update keeps, for any input: either `Ok` with
+/// every output finite, or a typed `Err` with the object exactly as before.
+/// A NaN or infinite input must always be an `Err`.
+macro_rules! ok_finite_or_unchanged {
+    ($obj:ident, $before:expr, $res:expr, $outputs:expr, $input_bad:expr) => {{
+        match $res {
+            Ok(out) => {
+                prop_assert!(!$input_bad, "a non-finite input was accepted");
+                let outs: Vec<f64> = $outputs(out);
+                prop_assert!(outs.iter().all(|v| v.is_finite()), "Ok with a non-finite output: {:?}", outs);
+            }
+            Err(e) => {
+                prop_assert!(!e.to_string().is_empty());
+                prop_assert_eq!(&$obj, &$before, "state changed by a refused update ({})", e);
+            }
+        }
+    }};
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(192))]
+
+    /// Heading autopilot fed NaN, ±∞, huge and tiny numbers in any input:
+    /// finite rudder and integrator, or a typed error (`NonFinite` naming the
+    /// input, or `Overflow`) with the autopilot unchanged.
+    #[test]
+    fn heading_pd_extreme_inputs(v in extreme(), which in 0usize..4) {
+        let mut a = HeadingPd::new(50.0, 0.1, 0.05, 0.8, 0.1).unwrap().with_integral(0.001).unwrap();
+        a.update(0.2, 0.01, 0.0, 0.0).unwrap();
+        let before = a;
+        let mut x = [0.2, 0.01, 0.0, 0.0];
+        x[which] = v;
+        let res = a.update(x[0], x[1], x[2], x[3]);
+        if let Err(ControlError::NonFinite { what, .. }) = &res {
+            prop_assert_eq!(what.as_str(), ["psi", "r", "psi_d", "r_d"][which]);
+        }
+        ok_finite_or_unchanged!(a, before, res, |d: f64| vec![d, a.integral()], !v.is_finite());
+        // Saturated: with a rudder limit, huge errors give the limit, never more.
+        let mut l = HeadingPd::new(50.0, 0.1, 0.05, 0.8, 0.1).unwrap().with_rudder_limit(0.6).unwrap();
+        if let Ok(d) = l.update(x[0], x[1], x[2], x[3]) {
+            prop_assert!(d.abs() <= 0.6);
+        }
+    }
+
+    /// Huge yaw-rate errors overflow `Kd (r − r_d)`: a typed `Overflow`, not an infinite rudder.
+    #[test]
+    fn heading_pd_overflow_is_typed(r in 1e308f64..f64::MAX) {
+        let mut a = HeadingPd::new(50.0, 0.1, 0.05, 0.8, 0.1).unwrap();
+        let before = a;
+        let e = a.update(0.0, r, 0.0, -r).unwrap_err();
+        prop_assert!(matches!(e, ControlError::Overflow { .. }), "{e}");
+        prop_assert!(e.to_string().contains("delta"), "{e}");
+        prop_assert_eq!(a, before);
+    }
+
+    /// DP PID fed extreme numbers in any entry: finite τ and integrator, or a
+    /// typed error with the controller unchanged.
+    #[test]
+    fn dp_pid_extreme_inputs(v in extreme(), which in 0usize..12, limited in prop::bool::ANY) {
+        let g = DpGains::from_matrices(Matrix3::identity() * 1e4, Matrix3::identity() * 1e5, Matrix3::identity())
+            .unwrap();
+        let lim = if limited { [1e6; 3] } else { [f64::INFINITY; 3] };
+        let mut c = DpPid::new(g, lim, 0.1).unwrap();
+        let z = Vector3::new(1.0, -1.0, 0.2);
+        c.update(&z, &Vector3::zeros(), &Vector3::zeros(), &Vector3::zeros()).unwrap();
+        let before = c;
+        let mut x = [z, Vector3::zeros(), Vector3::zeros(), Vector3::zeros()];
+        x[which / 3][which % 3] = v;
+        let res = c.update(&x[0], &x[1], &x[2], &x[3]);
+        let integral = *c.integral();
+        ok_finite_or_unchanged!(
+            c, before, res,
+            |t: Vector3<f64>| t.iter().chain(integral.iter()).copied().collect(),
+            !v.is_finite()
+        );
+    }
+
+    /// Surge-speed controller fed extreme numbers: finite thrust or a typed
+    /// error with the controller unchanged; `d|u|u` with u ≈ 1e200 overflows
+    /// and must be refused, not returned as ±∞.
+    #[test]
+    fn surge_speed_extreme_inputs(v in extreme(), which in 0usize..3) {
+        let mut s = SurgeSpeed::new(1e5, 1e3, 0.1, 0.1).unwrap();
+        s.update(1.0, 2.0, 0.0).unwrap();
+        let before = s;
+        let mut y = [1.0, 2.0, 0.0];
+        y[which] = v;
+        let res = s.update(y[0], y[1], y[2]);
+        ok_finite_or_unchanged!(s, before, res, |t: f64| vec![t, s.integral()], !v.is_finite());
+        if which == 0 && v.is_finite() && v.abs() > 1e160 {
+            let overflowed = matches!(s.update(y[0], y[1], y[2]), Err(ControlError::Overflow { .. }));
+            prop_assert!(overflowed);
+        }
+    }
+
+    /// Reference model: a non-finite set-point is refused naming `r[i]`, a
+    /// huge one either moves the filter to finite values or is refused, and a
+    /// refusal leaves `(η_d, η̇_d, η̈_d)` exactly as they were.
+    #[test]
+    fn reference_model_extreme_setpoints(v in extreme(), which in 0usize..3, steps in 1usize..20) {
+        let mut rm = ReferenceModel3::new([0.05, 0.05, 0.04], [0.9; 3], 0.5, [1.0, -2.0, 0.3]).unwrap();
+        for _ in 0..steps {
+            rm.update(&Vector3::new(10.0, 5.0, -0.5)).unwrap();
+        }
+        let before = rm;
+        let mut r = Vector3::new(10.0, 5.0, -0.5);
+        r[which] = v;
+        let res = rm.update(&r);
+        if !v.is_finite() {
+            match &res {
+                Err(ControlError::NonFinite { what, .. }) => prop_assert_eq!(what, &format!("r[{which}]")),
+                other => prop_assert!(false, "{:?}", other),
+            }
+        }
+        ok_finite_or_unchanged!(
+            rm, before, res,
+            |(p, q, a): (Vector3<f64>, Vector3<f64>, Vector3<f64>)| p.iter().chain(q.iter()).chain(a.iter()).copied().collect(),
+            !v.is_finite()
+        );
+    }
+
+    /// Constructors fed huge and tiny (but positive, finite) parameters: either
+    /// refused with a typed error or every gain they derive is finite.
+    #[test]
+    fn controller_constructors_extreme_magnitudes(
+        v in prop_oneof![Just(f64::MAX), 1e150f64..1e308, Just(1e-300), Just(5e-324)],
+        which in 0usize..5,
+    ) {
+        let mut p = [50.0, 0.1, 0.05, 0.8, 0.1];
+        p[which] = v;
+        if let Ok(a) = HeadingPd::new(p[0], p[1], p[2], p[3], p[4]) {
+            prop_assert!(a.kp().is_finite() && a.kd().is_finite(), "{} {}", a.kp(), a.kd());
+        }
+        let mut q = [1e5, 1e3, 0.1, 0.1];
+        q[which % 4] = v;
+        if let Ok(s) = SurgeSpeed::new(q[0], q[1], q[2], q[3]) {
+            prop_assert!(s.kp().is_finite() && s.ki().is_finite());
+        }
+        let mut w = [0.05; 3];
+        w[which % 3] = v;
+        let m = Matrix3::from_diagonal(&Vector3::new(4.4e7, 6.9e7, 6.9e10));
+        let d = Matrix3::from_diagonal(&Vector3::new(4e5, 3e5, 8.7e8));
+        if let Ok(g) = DpGains::pole_placement(&m, &d, w, [1.0; 3]).and_then(|g| g.with_integral_rule(w)) {
+            prop_assert!(g.kp().iter().chain(g.kd().iter()).chain(g.ki().iter()).all(|x| x.is_finite()));
+        }
+        // A reference model that is accepted never diverges on a unit step.
+        if let Ok(mut rm) = ReferenceModel3::new(w, [1.0; 3], 0.5, [0.0; 3]) {
+            let mut last = 0.0;
+            for _ in 0..2000 {
+                last = rm.update(&Vector3::new(1.0, 1.0, 1.0)).unwrap().0.norm();
+            }
+            prop_assert!(last.is_finite() && last < 10.0, "{last}");
+        }
+    }
+
+    /// The simplified ship's checked derivative: finite or a typed error.
+    #[test]
+    fn ship_derivative_extreme_inputs(v in extreme(), which in 0usize..5) {
+        let ship = Ship { nomoto: Nomoto::new(20.0, 0.05).unwrap(), surge: Surge::new(1e6, 2e3).unwrap() };
+        let mut x = [0.1, 0.01, 2.0, 0.05, 1e4];
+        x[which] = v;
+        match ship.derivative(&Vector3::new(x[0], x[1], x[2]), x[3], x[4]) {
+            Ok(dx) => {
+                prop_assert!(v.is_finite());
+                prop_assert!(dx.iter().all(|d| d.is_finite()));
+            }
+            Err(e) => prop_assert!(matches!(e, ModelError::NonFinite { .. }), "{e}"),
+        }
+        match ship.surge.steady_speed(v) {
+            Ok(u) => prop_assert!(u.is_finite()),
+            Err(e) => prop_assert!(!v.is_finite(), "{e}"),
+        }
+    }
+
+    /// Constant bearing, range/bearing and offset aim fed extreme numbers:
+    /// every `Ok` command has finite v_d, U_d, k (and 0 ≤ k ≤ U_a,max); every
+    /// refusal is a typed error. Far away the law still commands the full
+    /// approach speed (the naive ‖p̃‖/√(p̃ᵀp̃ + Δ²) gives ∞/∞ = NaN there).
+    #[test]
+    fn guidance_extreme_inputs(v in extreme(), which in 0usize..6) {
+        let law = ConstantBearing::new(3.0, 100.0).unwrap();
+        let mut x = [10.0, -20.0, 300.0, 400.0, 1.0, -0.5];
+        x[which] = v;
+        let (p, p_t, v_t) = (Vector2::new(x[0], x[1]), Vector2::new(x[2], x[3]), Vector2::new(x[4], x[5]));
+        let check = |c: Result<keel_guidance::Command, GuidanceError>, uses_v: bool| -> Result<(), TestCaseError> {
+            match c {
+                Ok(c) => {
+                    prop_assert!(v.is_finite() || !uses_v);
+                    prop_assert!(c.v_d.iter().all(|z| z.is_finite()) && c.u_d.is_finite(), "{c:?}");
+                    prop_assert!((0.0..=3.0).contains(&c.k), "{c:?}");
+                    if let Some(chi) = c.chi_d {
+                        prop_assert!((-PI..PI).contains(&chi));
+                    }
+                }
+                Err(e) => prop_assert!(
+                    matches!(e, GuidanceError::NonFinite { .. } | GuidanceError::Overflow { .. }),
+                    "{e}"
+                ),
+            }
+            Ok(())
+        };
+        check(law.track(&p, &p_t, &v_t), true)?;
+        check(law.command(&p, &v_t), which != 2 && which != 3)?;
+        if v.is_finite() && v.abs() > 1e200 && which < 2 {
+            let c = law.command(&p, &Vector2::zeros()).unwrap();
+            prop_assert!((c.k - 3.0).abs() < 1e-12 && (c.u_d - 3.0).abs() < 1e-9, "{c:?}");
+        }
+        match RangeBearing::measure(&p, x[4], &p_t) {
+            Ok(rb) => {
+                prop_assert!(rb.range().is_finite() && rb.bearing().is_finite());
+                check(law.track_range_bearing(&rb, x[5], &v_t), true)?;
+                prop_assert!(rb.position_error(x[5]).is_ok() == x[5].is_finite());
+            }
+            Err(e) => prop_assert!(matches!(e, GuidanceError::NonFinite { .. } | GuidanceError::Overflow { .. }), "{e}"),
+        }
+        prop_assert!(law.approach_speed(v).is_ok() == (v.is_finite() && v >= 0.0));
+        for frame in [OffsetFrame::ShipHeading, OffsetFrame::TargetCourse] {
+            match OffsetAim::new(Vector2::new(x[0], x[1]), frame) {
+                Ok(aim) => match aim.point(&p_t, &v_t, x[5]) {
+                    Ok(a) => prop_assert!(a.iter().all(|z| z.is_finite())),
+                    Err(e) => prop_assert!(!e.to_string().is_empty()),
+                },
+                Err(e) => prop_assert!(!v.is_finite(), "{e}"),
+            }
+        }
+    }
+
+    /// LOS fed an extreme position: finite errors and course, or a typed
+    /// error with the active segment and finished flag unchanged.
+    #[test]
+    fn los_extreme_positions(v in extreme(), which in 0usize..2) {
+        let wps = vec![Vector2::zeros(), Vector2::new(100.0, 100.0), Vector2::new(200.0, 0.0)];
+        let mut los = Los::new(wps, 20.0, 5.0).unwrap();
+        los.update(&Vector2::new(99.0, 99.0)).unwrap();
+        let before = los.clone();
+        let mut p = Vector2::new(120.0, 90.0);
+        p[which] = v;
+        let res = los.update(&p);
+        ok_finite_or_unchanged!(
+            los, before, res,
+            |c: keel_guidance::LosCommand| vec![c.chi_d, c.path_angle, c.cross_track, c.along_track],
+            !v.is_finite()
+        );
     }
 }
 

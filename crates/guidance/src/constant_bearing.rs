@@ -2,7 +2,7 @@
 //! smoothly saturated approach speed, the desired course and speed a course and
 //! speed autopilot needs, and the offset aim point of eq. (70).
 
-use crate::error::{GuidanceError, finite, finite2, positive};
+use crate::error::{GuidanceError, finite, finite2, no_overflow2, positive};
 use keel_math::{rotation::yaw2, ssa};
 use nalgebra::Vector2;
 
@@ -13,6 +13,10 @@ use nalgebra::Vector2;
 /// Quadrant-correct: `U [cos χ, sin χ]ᵀ = v` with `U = ‖v‖` for every nonzero
 /// `v`. The one-argument `arctan(v_E / v_N)` is not: it is off by π whenever
 /// `v_N < 0`.
+///
+/// A pure primitive: it never returns NaN; a non-finite `v` gives `None`, like
+/// the zero vector, so callers that must tell the two apart check `v` first
+/// (the guidance laws of this crate refuse non-finite input before they call it).
 #[doc(alias = "course_over_ground")]
 pub fn course(v: &Vector2<f64>) -> Option<f64> {
     if v.x == 0.0 && v.y == 0.0 || !v.x.is_finite() || !v.y.is_finite() {
@@ -36,8 +40,15 @@ pub struct Command {
 }
 
 impl Command {
-    fn from_velocity(v_d: Vector2<f64>, k: f64) -> Self {
-        Self { v_d, u_d: v_d.norm(), chi_d: course(&v_d), k }
+    /// The command for a computed desired velocity, refusing an overflowed one
+    /// (a finite `v_d` whose norm overflows included).
+    fn from_velocity(v_d: Vector2<f64>, k: f64) -> Result<Self, GuidanceError> {
+        no_overflow2(&v_d, "v_d")?;
+        let u_d = v_d.x.hypot(v_d.y);
+        if !u_d.is_finite() {
+            return Err(GuidanceError::Overflow { what: "U_d = ‖v_d‖".into(), value: u_d });
+        }
+        Ok(Self { v_d, u_d, chi_d: course(&v_d), k })
     }
 
     /// The desired course, or `fallback` (rad) when the desired velocity is
@@ -87,33 +98,57 @@ impl ConstantBearing {
     }
 
     /// The approach speed `k = U_a,max ‖p̃‖ / √(p̃ᵀp̃ + Δ²)` (m/s) for a position
-    /// error of norm `dist = ‖p̃‖` (m); `0 ≤ k < U_a,max`.
-    pub fn approach_speed(&self, dist: f64) -> f64 {
-        self.u_a_max * dist / (dist * dist + self.delta * self.delta).sqrt()
+    /// error of norm `dist = ‖p̃‖` (m); `0 ≤ k < U_a,max` (`k = U_a,max` in
+    /// floating point once `Δ/dist` is below the rounding unit). Evaluated as
+    /// `U_a,max · (dist / hypot(dist, Δ))`, so no intermediate overflows.
+    ///
+    /// # Errors
+    /// [`GuidanceError::NonFinite`] for a NaN or infinite `dist`,
+    /// [`GuidanceError::NegativeRange`] for `dist < 0`.
+    pub fn approach_speed(&self, dist: f64) -> Result<f64, GuidanceError> {
+        finite(dist, "‖p̃‖")?;
+        if dist < 0.0 {
+            return Err(GuidanceError::NegativeRange(dist));
+        }
+        Ok(self.approach_speed_unchecked(dist))
+    }
+
+    /// [`Self::approach_speed`] for a distance known to be finite and `≥ 0`.
+    fn approach_speed_unchecked(&self, dist: f64) -> f64 {
+        self.u_a_max * (dist / dist.hypot(self.delta))
     }
 
     /// Eq. (68) for a given position error `p̃ⁿ = pⁿ − p_aⁿ` (ship minus aim
     /// point, NED, m) and aim-point feed-forward velocity `v_tⁿ` (NED, m/s).
     ///
+    /// Evaluated as `v_dⁿ = v_tⁿ − U_a,max (p̃ⁿ / hypot(‖p̃ⁿ‖, Δ))`, whose
+    /// fraction has entries in `[−1, 1]`, so a huge but finite `p̃` cannot
+    /// overflow an intermediate.
+    ///
     /// # Errors
-    /// [`GuidanceError::NonFinite`] if an input is NaN or infinite.
+    /// [`GuidanceError::NonFinite`] if an input is NaN or infinite;
+    /// [`GuidanceError::Overflow`] if `v_d` or `U_d` would overflow (huge `v_t`).
     pub fn command(&self, p_tilde: &Vector2<f64>, v_t: &Vector2<f64>) -> Result<Command, GuidanceError> {
         finite2(p_tilde, "p̃")?;
         finite2(v_t, "v_t")?;
-        let s = (p_tilde.norm_squared() + self.delta * self.delta).sqrt();
-        let v_d = v_t - p_tilde * (self.u_a_max / s);
-        Ok(Command::from_velocity(v_d, self.approach_speed(p_tilde.norm())))
+        let dist = p_tilde.x.hypot(p_tilde.y);
+        let s = dist.hypot(self.delta);
+        let v_d = v_t - (p_tilde / s) * self.u_a_max;
+        Command::from_velocity(v_d, self.approach_speed_unchecked(dist))
     }
 
     /// Eq. (68) with `p̃ⁿ = pⁿ − p_tⁿ`: own position `p` and target position
     /// `p_t` (NED, m), target velocity `v_t` (NED, m/s).
     ///
     /// # Errors
-    /// [`GuidanceError::NonFinite`] if an input is NaN or infinite.
+    /// [`GuidanceError::NonFinite`] if an input is NaN or infinite;
+    /// [`GuidanceError::Overflow`] if `p − p_t`, `v_d` or `U_d` would overflow.
     pub fn track(&self, p: &Vector2<f64>, p_t: &Vector2<f64>, v_t: &Vector2<f64>) -> Result<Command, GuidanceError> {
         finite2(p, "p")?;
         finite2(p_t, "p_t")?;
-        self.command(&(p - p_t), v_t)
+        let p_tilde = p - p_t;
+        no_overflow2(&p_tilde, "p − p_t")?;
+        self.command(&p_tilde, v_t)
     }
 
     /// Eq. (68) written in a range `r` (m) and bearing `α` (rad) measured from
@@ -129,7 +164,8 @@ impl ConstantBearing {
     /// what [`track`](Self::track) commands for the same geometry.
     ///
     /// # Errors
-    /// [`GuidanceError::NonFinite`] if `ψ` or `v_t` is not finite.
+    /// [`GuidanceError::NonFinite`] if `ψ` or `v_t` is not finite;
+    /// [`GuidanceError::Overflow`] if `v_d` or `U_d` would overflow.
     pub fn track_range_bearing(
         &self,
         rb: &crate::RangeBearing,
@@ -139,9 +175,9 @@ impl ConstantBearing {
         finite(psi, "ψ")?;
         finite2(v_t, "v_t")?;
         let (r, a) = (rb.range(), rb.bearing());
-        let k = self.approach_speed(r);
+        let k = self.approach_speed_unchecked(r);
         let v_d = v_t + yaw2(psi) * Vector2::new(a.cos(), a.sin()) * k;
-        Ok(Command::from_velocity(v_d, k))
+        Command::from_velocity(v_d, k)
     }
 }
 
@@ -195,7 +231,7 @@ impl OffsetAim {
     /// # Errors
     /// [`GuidanceError::NonFinite`] for a non-finite input;
     /// [`GuidanceError::TargetAtRest`] for [`OffsetFrame::TargetCourse`] with
-    /// `v_t = 0`.
+    /// `v_t = 0`; [`GuidanceError::Overflow`] if `p_t + R(θ) o` would overflow.
     pub fn point(&self, p_t: &Vector2<f64>, v_t: &Vector2<f64>, psi: f64) -> Result<Vector2<f64>, GuidanceError> {
         finite2(p_t, "p_t")?;
         finite2(v_t, "v_t")?;
@@ -204,7 +240,9 @@ impl OffsetAim {
             OffsetFrame::ShipHeading => psi,
             OffsetFrame::TargetCourse => course(v_t).ok_or(GuidanceError::TargetAtRest)?,
         };
-        Ok(p_t + yaw2(theta) * self.offset)
+        let aim = p_t + yaw2(theta) * self.offset;
+        no_overflow2(&aim, "p_a")?;
+        Ok(aim)
     }
 }
 
@@ -279,11 +317,18 @@ mod tests {
     #[test]
     fn approach_speed_limits() {
         let law = ConstantBearing::new(2.0, 40.0).unwrap();
-        assert_eq!(law.approach_speed(0.0), 0.0);
-        assert_relative_eq!(law.approach_speed(40.0), 2.0 / 2f64.sqrt(), epsilon = 1e-12);
-        assert!(law.approach_speed(1e6) < 2.0 && law.approach_speed(1e6) > 1.9999);
-        // small-signal gain U_max/Δ
-        assert_relative_eq!(law.approach_speed(1e-3) / 1e-3, 2.0 / 40.0, epsilon = 1e-9);
+        let k = |d: f64| law.approach_speed(d).unwrap();
+        assert_eq!(k(0.0), 0.0);
+        assert_relative_eq!(k(40.0), 2.0 / 2f64.sqrt(), epsilon = 1e-12);
+        assert!(k(1e6) < 2.0 && k(1e6) > 1.9999);
+        // small-signal gain U_max/Δ, down to subnormal distances
+        assert_relative_eq!(k(1e-3) / 1e-3, 2.0 / 40.0, epsilon = 1e-9);
+        assert_relative_eq!(k(1e-310) / 1e-310, 2.0 / 40.0, epsilon = 1e-3);
+        // Far away k → U_max with no overflow (the naive form gives ∞/∞ = NaN at 1e200).
+        assert_eq!(k(1e200), 2.0);
+        assert_eq!(k(f64::MAX), 2.0);
+        assert!(matches!(law.approach_speed(f64::NAN), Err(GuidanceError::NonFinite { .. })));
+        assert_eq!(law.approach_speed(-1.0), Err(GuidanceError::NegativeRange(-1.0)));
         // smooth and equal to v_t at the target
         let c = law.command(&Vector2::zeros(), &Vector2::new(1.0, -1.0)).unwrap();
         assert_eq!(c.v_d, Vector2::new(1.0, -1.0));

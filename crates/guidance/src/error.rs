@@ -12,6 +12,15 @@ pub enum GuidanceError {
         /// The offending value.
         value: f64,
     },
+    /// Finite inputs so large in magnitude that a result would overflow to ±∞
+    /// (e.g. `p − p_t` with both near `f64::MAX` of opposite sign).
+    #[error("{what} overflows ({value}): the inputs are too large in magnitude")]
+    Overflow {
+        /// Which result, e.g. `"v_d(1)"` or `"p − p_t"`.
+        what: String,
+        /// The non-finite result.
+        value: f64,
+    },
     /// A tuning parameter that must be strictly positive is not.
     #[error("{what} = {value} must be positive")]
     NotPositive {
@@ -51,6 +60,17 @@ pub(crate) fn finite2(v: &nalgebra::Vector2<f64>, what: &str) -> Result<(), Guid
     for i in 0..2 {
         if !v[i].is_finite() {
             return Err(GuidanceError::NonFinite { what: format!("{what}({})", i + 1), value: v[i] });
+        }
+    }
+    Ok(())
+}
+
+/// Checks that every component of a computed 2-vector is finite, reporting
+/// [`GuidanceError::Overflow`] for `what(i)` otherwise.
+pub(crate) fn no_overflow2(v: &nalgebra::Vector2<f64>, what: &str) -> Result<(), GuidanceError> {
+    for i in 0..2 {
+        if !v[i].is_finite() {
+            return Err(GuidanceError::Overflow { what: format!("{what}({})", i + 1), value: v[i] });
         }
     }
     Ok(())

@@ -1,7 +1,7 @@
 //! Lookahead-based line-of-sight (LOS) path following through waypoints, with
 //! cross-track error and waypoint switching by a circle of acceptance.
 
-use crate::error::{GuidanceError, finite2, positive};
+use crate::error::{GuidanceError, finite2, no_overflow2, positive};
 use keel_math::ssa;
 use nalgebra::Vector2;
 
@@ -54,8 +54,10 @@ impl Los {
     /// [`GuidanceError::TooFewWaypoints`] for fewer than 2 waypoints,
     /// [`GuidanceError::NonFinite`] for a non-finite coordinate,
     /// [`GuidanceError::DuplicateWaypoint`] when two consecutive waypoints
-    /// coincide, [`GuidanceError::NotPositive`] unless both distances are
-    /// finite and positive.
+    /// coincide, [`GuidanceError::Overflow`] when the difference of two
+    /// consecutive waypoints overflows (so the path angle would be NaN),
+    /// [`GuidanceError::NotPositive`] unless both distances are finite and
+    /// positive.
     pub fn new(waypoints: Vec<Vector2<f64>>, lookahead: f64, acceptance_radius: f64) -> Result<Self, GuidanceError> {
         if waypoints.len() < 2 {
             return Err(GuidanceError::TooFewWaypoints(waypoints.len()));
@@ -67,6 +69,7 @@ impl Los {
             if pair[0] == pair[1] {
                 return Err(GuidanceError::DuplicateWaypoint { first: i, second: i + 1, x: pair[0].x, y: pair[0].y });
             }
+            no_overflow2(&(pair[1] - pair[0]), &format!("waypoint[{}] − waypoint[{i}]", i + 1))?;
         }
         positive(lookahead, "lookahead Δ")?;
         positive(acceptance_radius, "acceptance radius R")?;
@@ -87,32 +90,38 @@ impl Los {
     /// of acceptance, then returns the LOS course and the path errors.
     ///
     /// # Errors
-    /// [`GuidanceError::NonFinite`] if `p` is not finite (the state is then
-    /// left unchanged).
+    /// [`GuidanceError::NonFinite`] if `p` is not finite;
+    /// [`GuidanceError::Overflow`] if `p` is so far from the path that
+    /// `p − p_k` or a path error overflows. On error the state (active segment,
+    /// finished flag) is unchanged.
     pub fn update(&mut self, p: &Vector2<f64>) -> Result<LosCommand, GuidanceError> {
         finite2(p, "p")?;
         let last = self.waypoints.len() - 1;
-        while !self.finished && (self.waypoints[self.active + 1] - p).norm() <= self.acceptance_radius {
-            if self.active + 1 == last {
-                self.finished = true;
+        let (mut active, mut finished) = (self.active, self.finished);
+        while !finished && (self.waypoints[active + 1] - p).norm() <= self.acceptance_radius {
+            if active + 1 == last {
+                finished = true;
             } else {
-                self.active += 1;
+                active += 1;
             }
         }
-        let (a, b) = (self.waypoints[self.active], self.waypoints[self.active + 1]);
+        let (a, b) = (self.waypoints[active], self.waypoints[active + 1]);
         let d = b - a;
         let pi_p = d.y.atan2(d.x);
         let (s, c) = pi_p.sin_cos();
         let rel = p - a;
+        no_overflow2(&rel, "p − waypoint")?;
         let along = rel.x * c + rel.y * s;
         let cross = -rel.x * s + rel.y * c;
+        no_overflow2(&Vector2::new(along, cross), "(along, cross)-track error")?;
+        (self.active, self.finished) = (active, finished);
         Ok(LosCommand {
             chi_d: ssa(pi_p - (cross / self.lookahead).atan()),
             path_angle: pi_p,
             cross_track: cross,
             along_track: along,
-            segment: self.active,
-            finished: self.finished,
+            segment: active,
+            finished,
         })
     }
 }
@@ -209,5 +218,12 @@ mod tests {
         assert!(matches!(Los::new(vec![z, a], 1.0, -1.0), Err(GuidanceError::NotPositive { .. })));
         let mut los = Los::new(vec![z, a], 1.0, 1.0).unwrap();
         assert!(los.update(&Vector2::new(0.0, f64::NAN)).is_err());
+        // Finite but overflowing geometry.
+        let far = Vector2::new(f64::MAX, 0.0);
+        let e = Los::new(vec![-far, far], 1.0, 1.0).unwrap_err();
+        assert!(matches!(e, GuidanceError::Overflow { .. }), "{e}");
+        let mut los = Los::new(vec![z, Vector2::new(10.0, 10.0)], 1.0, 1.0).unwrap();
+        let e = los.update(&Vector2::new(f64::MAX, -f64::MAX)).unwrap_err();
+        assert!(matches!(e, GuidanceError::Overflow { .. }), "{e}");
     }
 }

@@ -1,7 +1,7 @@
 //! Range and bearing from the ship to a target, measured in the ship's body
 //! frame, and the relative position they define (Problem 3e).
 
-use crate::error::{GuidanceError, finite, finite2};
+use crate::error::{GuidanceError, finite, finite2, no_overflow2};
 use keel_math::{rotation::yaw2, ssa};
 use nalgebra::Vector2;
 
@@ -39,13 +39,20 @@ impl RangeBearing {
     /// `r = ‖d‖`, `α = atan2(d_y, d_x)` (α = 0 when r = 0).
     ///
     /// # Errors
-    /// [`GuidanceError::NonFinite`] for a non-finite input.
+    /// [`GuidanceError::NonFinite`] for a non-finite input;
+    /// [`GuidanceError::Overflow`] if `p_t − p` or its norm would overflow.
     pub fn measure(p: &Vector2<f64>, psi: f64, p_t: &Vector2<f64>) -> Result<Self, GuidanceError> {
         finite2(p, "p")?;
         finite2(p_t, "p_t")?;
         finite(psi, "ψ")?;
-        let d = yaw2(psi).transpose() * (p_t - p);
-        Self::new(d.norm(), d.y.atan2(d.x))
+        let los = p_t - p;
+        no_overflow2(&los, "p_t − p")?;
+        let d = yaw2(psi).transpose() * los;
+        let r = d.x.hypot(d.y);
+        if !r.is_finite() {
+            return Err(GuidanceError::Overflow { what: "r = ‖p_t − p‖".into(), value: r });
+        }
+        Self::new(r, d.y.atan2(d.x))
     }
 
     /// The range `r` (m).
@@ -65,14 +72,21 @@ impl RangeBearing {
 
     /// The line of sight from ship to target in NED,
     /// `p_tⁿ − pⁿ = R(ψ) r [cos α, sin α]ᵀ` (m), for own heading `psi` (rad).
-    pub fn line_of_sight_ned(&self, psi: f64) -> Vector2<f64> {
-        yaw2(psi) * self.line_of_sight_body()
+    ///
+    /// # Errors
+    /// [`GuidanceError::NonFinite`] if `psi` is NaN or infinite.
+    pub fn line_of_sight_ned(&self, psi: f64) -> Result<Vector2<f64>, GuidanceError> {
+        finite(psi, "ψ")?;
+        Ok(yaw2(psi) * self.line_of_sight_body())
     }
 
     /// The position error of eq. (68), `p̃ⁿ = pⁿ − p_tⁿ = −R(ψ) r [cos α, sin α]ᵀ`
     /// (m), for own heading `psi` (rad).
-    pub fn position_error(&self, psi: f64) -> Vector2<f64> {
-        -self.line_of_sight_ned(psi)
+    ///
+    /// # Errors
+    /// [`GuidanceError::NonFinite`] if `psi` is NaN or infinite.
+    pub fn position_error(&self, psi: f64) -> Result<Vector2<f64>, GuidanceError> {
+        Ok(-self.line_of_sight_ned(psi)?)
     }
 }
 
@@ -94,7 +108,7 @@ mod tests {
         fn round_trip(p in v2(), pt in v2(), psi in -10.0f64..10.0) {
             let rb = RangeBearing::measure(&p, psi, &pt).unwrap();
             prop_assert!((-PI..PI).contains(&rb.bearing()));
-            prop_assert!((rb.position_error(psi) - (p - pt)).norm() < 1e-9 * (1.0 + p.norm() + pt.norm()));
+            prop_assert!((rb.position_error(psi).unwrap() - (p - pt)).norm() < 1e-9 * (1.0 + p.norm() + pt.norm()));
             assert_relative_eq!(rb.range(), (pt - p).norm(), epsilon = 1e-9);
         }
 
@@ -131,5 +145,10 @@ mod tests {
         let law = ConstantBearing::new(1.0, 1.0).unwrap();
         let rb = RangeBearing::new(1.0, 0.0).unwrap();
         assert!(law.track_range_bearing(&rb, f64::INFINITY, &Vector2::zeros()).is_err());
+        assert!(matches!(rb.position_error(f64::NAN), Err(GuidanceError::NonFinite { .. })));
+        assert!(rb.line_of_sight_ned(f64::NEG_INFINITY).is_err());
+        // Finite positions whose difference overflows.
+        let e = RangeBearing::measure(&Vector2::new(-f64::MAX, 0.0), 0.0, &Vector2::new(f64::MAX, 0.0)).unwrap_err();
+        assert!(matches!(e, GuidanceError::Overflow { .. }), "{e}");
     }
 }

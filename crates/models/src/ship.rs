@@ -1,7 +1,7 @@
 //! Problem 3's simplified ship: first-order Nomoto steering (eq. (59)–(60))
 //! and nonlinear surge (eq. (61)), assuming `u ≫ 0` and `v = 0` so `U = u`.
 
-use crate::error::ModelError;
+use crate::error::{ModelError, ensure_finite_vector};
 use nalgebra::Vector3;
 
 /// First-order Nomoto model `T ṙ + r = K δ` (eq. (60)) with `ψ̇ = r` (eq. (59)):
@@ -46,6 +46,10 @@ impl Nomoto {
 
     /// `ṙ = (K δ − r) / T` (rad/s²) for yaw rate `r` (rad/s) and rudder `δ`
     /// (rad): eq. (60).
+    ///
+    /// A pure one-line primitive for integrator closures: a NaN or infinite
+    /// input propagates into the result. [`Ship::derivative`] is the checked
+    /// form.
     pub fn r_dot(&self, r: f64, delta: f64) -> f64 {
         (self.k * delta - r) / self.t
     }
@@ -98,14 +102,38 @@ impl Surge {
 
     /// `u̇ = (τ − d |u| u) / m` (m/s²) for speed `u` (m/s) and thrust `τ` (N):
     /// eq. (61).
+    ///
+    /// A pure one-line primitive for integrator closures: a NaN or infinite
+    /// input propagates into the result. [`Ship::derivative`] is the checked
+    /// form.
     pub fn u_dot(&self, u: f64, tau: f64) -> f64 {
         (tau - self.d * u.abs() * u) / self.m
     }
 
     /// The steady speed `sign(τ) √(|τ| / d)` (m/s) under constant thrust `τ`
-    /// (N); infinite for `d = 0` and `τ ≠ 0`.
-    pub fn steady_speed(&self, tau: f64) -> f64 {
-        if tau == 0.0 { 0.0 } else { tau.signum() * (tau.abs() / self.d).sqrt() }
+    /// (N), from `d |u| u = τ` (eq. (61) with `u̇ = 0`).
+    ///
+    /// # Errors
+    /// [`ModelError::NonFinite`] for a NaN or infinite `τ`;
+    /// [`ModelError::Parameter`] for `d = 0` and `τ ≠ 0`, where no steady
+    /// speed exists (the speed grows without bound).
+    pub fn steady_speed(&self, tau: f64) -> Result<f64, ModelError> {
+        if !tau.is_finite() {
+            return Err(ModelError::NonFinite { what: "tau".into(), value: tau });
+        }
+        if tau == 0.0 {
+            return Ok(0.0);
+        }
+        if self.d == 0.0 {
+            return Err(ModelError::Parameter {
+                what: "surge damping d",
+                value: self.d,
+                unit: "kg/m",
+                requirement: "> 0 for a steady speed under nonzero thrust",
+            });
+        }
+        // √|τ| / √d rather than √(|τ|/d): no overflow for a tiny d.
+        Ok(tau.signum() * tau.abs().sqrt() / self.d.sqrt())
     }
 }
 
@@ -121,9 +149,22 @@ pub struct Ship {
 
 impl Ship {
     /// `ẋ = [r, (Kδ − r)/T, (τ − d|u|u)/m]` for `x = [ψ, r, u]`: eq. (59)–(61).
-    /// Shaped for keel-math's integrators.
-    pub fn derivative(&self, x: &Vector3<f64>, delta: f64, tau: f64) -> Vector3<f64> {
-        Vector3::new(x[1], self.nomoto.r_dot(x[1], delta), self.surge.u_dot(x[2], tau))
+    /// Shaped for keel-math's fallible integrator `try_step`.
+    ///
+    /// # Errors
+    /// [`ModelError::NonFinite`] naming the input (`"x(2)"`, `"delta"`,
+    /// `"tau"`) if one is NaN or infinite, or naming the result (`"x_dot(3)"`)
+    /// if finite but huge inputs make it overflow.
+    pub fn derivative(&self, x: &Vector3<f64>, delta: f64, tau: f64) -> Result<Vector3<f64>, ModelError> {
+        ensure_finite_vector(x.as_slice(), "x")?;
+        for (what, v) in [("delta", delta), ("tau", tau)] {
+            if !v.is_finite() {
+                return Err(ModelError::NonFinite { what: what.into(), value: v });
+            }
+        }
+        let dx = Vector3::new(x[1], self.nomoto.r_dot(x[1], delta), self.surge.u_dot(x[2], tau));
+        ensure_finite_vector(dx.as_slice(), "x_dot")?;
+        Ok(dx)
     }
 }
 
@@ -154,7 +195,7 @@ mod tests {
         let h = 0.1;
         let mut x = Vector3::new(0.0, 0.0, 1.0);
         for i in 0..600 {
-            x = rk4_step(|_, s| ship.derivative(s, delta, tau), i as f64 * h, &x, h);
+            x = rk4_step(|_, s| ship.derivative(s, delta, tau).unwrap(), i as f64 * h, &x, h);
         }
         let t = 60.0;
         let r_exact = 0.05 * delta * (1.0 - (-t / 20.0_f64).exp());
@@ -163,10 +204,32 @@ mod tests {
         let psi_exact = 0.05 * delta * (t - 20.0 * (1.0 - (-t / 20.0_f64).exp()));
         assert!((x[0] - psi_exact).abs() < 1e-8);
         for i in 600..6000 {
-            x = rk4_step(|_, s| ship.derivative(s, delta, tau), i as f64 * h, &x, h);
+            x = rk4_step(|_, s| ship.derivative(s, delta, tau).unwrap(), i as f64 * h, &x, h);
         }
-        assert!((x[2] - ship.surge.steady_speed(tau)).abs() < 1e-6, "u = {}", x[2]);
-        assert!((ship.surge.steady_speed(-tau) + (50.0_f64).sqrt()).abs() < 1e-12);
+        assert!((x[2] - ship.surge.steady_speed(tau).unwrap()).abs() < 1e-6, "u = {}", x[2]);
+        assert!((ship.surge.steady_speed(-tau).unwrap() + (50.0_f64).sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn checked_forms_refuse_non_finite_and_overflow() {
+        let ship = Ship { nomoto: Nomoto::new(20.0, 0.05).unwrap(), surge: Surge::new(1.0e6, 2.0e3).unwrap() };
+        let x = Vector3::new(0.1, 0.0, 2.0);
+        let name = |r: Result<Vector3<f64>, ModelError>| match r {
+            Err(ModelError::NonFinite { what, .. }) => what,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(name(ship.derivative(&Vector3::new(0.1, f64::NAN, 2.0), 0.0, 0.0)), "x(2)");
+        assert_eq!(name(ship.derivative(&x, f64::INFINITY, 0.0)), "delta");
+        assert_eq!(name(ship.derivative(&x, 0.0, f64::NEG_INFINITY)), "tau");
+        // u = 1e300: d u² overflows although every input is finite.
+        assert_eq!(name(ship.derivative(&Vector3::new(0.0, 0.0, 1e300), 0.0, 0.0)), "x_dot(3)");
+        assert!(ship.derivative(&x, 0.1, 1e5).unwrap().iter().all(|v| v.is_finite()));
+        assert!(matches!(ship.surge.steady_speed(f64::NAN), Err(ModelError::NonFinite { .. })));
+        let frictionless = Surge::new(1.0, 0.0).unwrap();
+        assert_eq!(frictionless.steady_speed(0.0), Ok(0.0));
+        assert!(matches!(frictionless.steady_speed(1.0), Err(ModelError::Parameter { .. })));
+        // Tiny d, huge τ: √|τ|/√d stays finite where √(|τ|/d) would overflow.
+        assert!(Surge::new(1.0, 1e-300).unwrap().steady_speed(1e300).unwrap().is_finite());
     }
 
     #[test]

@@ -354,7 +354,7 @@ fn check_3e() -> CheckResult {
         correct_max = correct_max.max((derived.v_d - reference.v_d).norm());
         // Control case: the derived law without the rotation R(psi) (bearing taken as NED).
         let (a, r) = (rb.bearing(), rb.range());
-        let no_rot = v_t + Vector2::new(a.cos(), a.sin()) * law.approach_speed(r);
+        let no_rot = v_t + Vector2::new(a.cos(), a.sin()) * law.approach_speed(r)?;
         no_rotation_max = no_rotation_max.max((no_rot - reference.v_d).norm());
         // The guide as printed.
         let g = guide_rb_velocity(u_max, delta, &rb, psi, &v_t);
@@ -364,8 +364,8 @@ fn check_3e() -> CheckResult {
             guide_dchi.push(ssa(cg - cr).abs().to_degrees());
         }
         // Each error alone, as a direction of the relative velocity v_d − v_t.
-        let true_dir = -rb.position_error(psi);
-        let sign_only = rb.position_error(psi); // eq. (72): +R r[cos, sin] used as p_t − p
+        let true_dir = -rb.position_error(psi)?;
+        let sign_only = rb.position_error(psi)?; // eq. (72): +R r[cos, sin] used as p_t − p
         let angle = |x: &Vector2<f64>, y: &Vector2<f64>| ssa(y.y.atan2(y.x) - x.y.atan2(x.x)).abs().to_degrees();
         sign_only_deg = sign_only_deg.max(angle(&true_dir, &sign_only));
         let swap_only = yaw2(psi) * Vector2::new(a.sin(), a.cos());
@@ -373,7 +373,7 @@ fn check_3e() -> CheckResult {
         swap_only_min_deg = swap_only_min_deg.min(sw);
         swap_only_max_deg = swap_only_max_deg.max(sw);
         let k_guide = u_max * r / (r + delta * delta).sqrt();
-        k_ratio_max = k_ratio_max.max(k_guide / law.approach_speed(r));
+        k_ratio_max = k_ratio_max.max(k_guide / law.approach_speed(r)?);
         k_over_umax_max = k_over_umax_max.max(k_guide / u_max);
     }
     let stats = |v: &mut Vec<f64>| {
