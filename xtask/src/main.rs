@@ -85,8 +85,43 @@ enum Cmd {
     },
 }
 
+/// A usage error as one line, `error: …; tip: …`: clap's message without the
+/// usage block and "For more information" trailer (`--help` prints those).
+fn usage_error_line(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let mut line = String::new();
+    for l in text
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+        .filter(|l| !l.is_empty())
+    {
+        if !line.is_empty() {
+            line.push_str(if line.ends_with(':') { " " } else { "; " });
+        }
+        line.push_str(l);
+    }
+    line
+}
+
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(
+                e.kind(),
+                ErrorKind::DisplayHelp
+                    | ErrorKind::DisplayVersion
+                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+            ) {
+                // Help and version are not errors; clap prints them as usual.
+                e.exit();
+            }
+            eprintln!("{}", usage_error_line(&e));
+            return ExitCode::from(2);
+        }
+    };
     match cli.cmd {
         Cmd::Verify { json, only, strict } => {
             let results = match run_all(only.as_deref()) {
@@ -162,5 +197,17 @@ mod tests {
         assert!(e.to_string().contains("dp, ins, tracking"), "{e}");
         assert!(parse(&["sim"]).is_err());
         assert!(matches!(parse(&["bench", "--json"]).unwrap().cmd, Cmd::Bench { json: true, filter: None }));
+    }
+
+    #[test]
+    fn usage_errors_are_one_line_and_keep_the_possible_values() {
+        let line = usage_error_line(&parse(&["sim", "submarine"]).unwrap_err());
+        assert!(!line.contains('\n') && line.starts_with("error: invalid value 'submarine'"), "{line}");
+        assert!(line.contains("dp, ins, tracking"), "{line}");
+        let line = usage_error_line(&parse(&["bench", "--frobnicate"]).unwrap_err());
+        assert!(!line.contains('\n') && !line.contains("Usage"), "{line}");
+        assert!(line.contains("--frobnicate"), "{line}");
+        let line = usage_error_line(&parse(&["sim"]).unwrap_err());
+        assert_eq!(line, "error: the following required arguments were not provided: <SCENARIO>");
     }
 }

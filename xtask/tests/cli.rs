@@ -1,0 +1,145 @@
+//! The `xtask` binary on bad command lines and bad configuration files: each
+//! case must exit non-zero with exactly one line on stderr that names the
+//! problem — never a panic message or a backtrace. Only commands that fail
+//! before any long computation are run here (plus `verify --only` of one fast
+//! check), so the whole file runs in about a second once built.
+
+// The helpers outside the #[test] functions expect set-up steps (spawning the binary, a temp dir) to work.
+#![allow(clippy::expect_used)]
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn xtask(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(args)
+        // A backtrace would be the clearest sign of a panic; ask for one so it cannot hide.
+        .env("RUST_BACKTRACE", "1")
+        .output()
+        .expect("the xtask binary runs")
+}
+
+/// Asserts a failed run with one non-empty line on stderr, no panic, and
+/// returns that line.
+fn one_line_failure(out: &Output) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "exit status {:?}; stderr: {stderr}", out.status);
+    assert!(!stderr.contains("panicked") && !stderr.contains("backtrace"), "panic: {stderr}");
+    let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "expected one line on stderr, got: {stderr}");
+    assert!(lines[0].starts_with("error: "), "{}", lines[0]);
+    lines[0].to_string()
+}
+
+/// Runs `sim dp --config <file with text>` with the output directed into a
+/// temporary directory (nothing is written when the config is refused).
+fn sim_dp_with(text: &str) -> (String, tempfile::TempDir) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let cfg = dir.path().join("dp.toml");
+    std::fs::write(&cfg, text).expect("write config");
+    let out_dir = dir.path().join("out");
+    let out = xtask(&["sim", "dp", "--config", path(&cfg), "--out", path(&out_dir)]);
+    let line = one_line_failure(&out);
+    assert!(!out_dir.exists(), "outputs were written for a refused config");
+    (line, dir)
+}
+
+fn path(p: &Path) -> &str {
+    p.to_str().expect("UTF-8 temp path")
+}
+
+#[test]
+fn unknown_subcommand() {
+    let line = one_line_failure(&xtask(&["frobnicate"]));
+    assert!(line.contains("unrecognized subcommand 'frobnicate'"), "{line}");
+}
+
+#[test]
+fn no_subcommand_prints_usage_and_fails() {
+    // clap prints the help text for a missing subcommand; it must still fail and not panic.
+    let out = xtask(&[]);
+    assert!(!out.status.success());
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
+}
+
+#[test]
+fn verify_unknown_check_lists_the_known_ids() {
+    let out = xtask(&["verify", "--only", "NOSUCH"]);
+    let line = one_line_failure(&out);
+    assert!(line.contains("no check with id \"NOSUCH\""), "{line}");
+    assert!(line.contains("1a") && line.contains("3e"), "{line}");
+    assert!(out.stdout.is_empty(), "a refused verify printed a table");
+}
+
+#[test]
+fn verify_one_fast_check_succeeds() {
+    // 1f (kinematics identity) takes milliseconds: the happy path of the same binary.
+    let out = xtask(&["verify", "--only", "1f", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("verify --json prints JSON");
+    assert_eq!(json["checks"][0]["id"], "1f");
+}
+
+#[test]
+fn sim_unknown_scenario_lists_the_scenarios() {
+    let line = one_line_failure(&xtask(&["sim", "submarine"]));
+    assert!(line.contains("invalid value 'submarine'"), "{line}");
+    assert!(line.contains("dp, ins, tracking"), "{line}");
+}
+
+#[test]
+fn sim_dp_missing_config_file() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let missing = dir.path().join("nope.toml");
+    let line = one_line_failure(&xtask(&["sim", "dp", "--config", path(&missing)]));
+    assert!(line.contains("cannot read config") && line.contains("nope.toml"), "{line}");
+}
+
+#[test]
+fn sim_dp_truncated_toml() {
+    // A file cut off in the middle of an array.
+    let (line, _dir) = sim_dp_with("duration = 50.0\nperiods_s = [150.0, 18");
+    assert!(line.contains("dp.toml:2:"), "{line}");
+}
+
+#[test]
+fn sim_dp_wrong_type_names_the_key() {
+    let (line, _dir) = sim_dp_with("duration = 50.0\nh = \"fast\"\n");
+    assert!(line.contains("dp.toml:2:") && line.contains("key `h`"), "{line}");
+    let (line, _dir) = sim_dp_with("periods_s = [150.0, \"x\", 120.0]\n");
+    assert!(line.contains("periods_s"), "{line}");
+}
+
+#[test]
+fn sim_dp_unknown_key_names_the_key() {
+    let (line, _dir) = sim_dp_with("duration = 50.0\ndurration = 60.0\n");
+    assert!(line.contains("unknown field `durration`"), "{line}");
+    let (line, _dir) = sim_dp_with("[failure]\ntime = 10.0\nthrustr = 2\n");
+    assert!(line.contains("thrustr"), "{line}");
+}
+
+#[test]
+fn sim_dp_bad_numbers_are_refused_before_running() {
+    // TOML has nan and inf literals: they parse, and the scenario must refuse them.
+    let (line, _dir) = sim_dp_with("h = nan\n");
+    assert!(line.contains("h"), "{line}");
+    let (line, _dir) = sim_dp_with("h = -0.5\n");
+    assert!(line.contains("h"), "{line}");
+    let (line, _dir) = sim_dp_with("periods_s = [150.0, 0.0, 120.0]\n");
+    assert!(line.contains("omega") || line.contains("periods"), "{line}");
+    // A reference model too fast for the sample time (ω h ≈ 6): refused, not integrated into garbage.
+    let (line, _dir) = sim_dp_with("reference = true\nreference_periods_s = [0.1, 0.1, 0.1]\n");
+    assert!(line.contains("too long for reference model"), "{line}");
+}
+
+#[test]
+fn sim_without_scenario() {
+    let line = one_line_failure(&xtask(&["sim"]));
+    assert!(line.contains("required arguments") && line.contains("<SCENARIO>"), "{line}");
+}
+
+#[test]
+fn bench_bad_flag() {
+    let line = one_line_failure(&xtask(&["bench", "--frobnicate"]));
+    assert!(line.contains("unexpected argument '--frobnicate'"), "{line}");
+}
