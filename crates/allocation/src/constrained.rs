@@ -1,9 +1,13 @@
 //! Constrained allocation: thrust limits as second-order cones (the exact
 //! circle `|F_i| ≤ F_max,i`), an exact L1 penalty on the part of the demand
-//! that cannot be met, solved by the interior-point conic solver `clarabel`.
+//! that cannot be met. Solved by a primal-dual interior-point method
+//! specialised to this problem ([`crate::ipm`], fixed size, no heap), with the
+//! general conic solver `clarabel` as the reference it is tested against and
+//! the fallback should it ever fail to converge.
 
 use crate::config::{Column, ThrustConfig, rank_of};
 use crate::error::check_demand;
+use crate::ipm::{Block, Ipm};
 use crate::pinv::{AzimuthCommands, Extract, check_weights, extract_data};
 use crate::{AllocationError, MAX_THRUSTERS};
 use clarabel::algebra::CscMatrix;
@@ -12,7 +16,7 @@ use clarabel::solver::{
     SupportedConeT::SecondOrderConeT, SupportedConeT::ZeroConeT,
 };
 use keel_models::thruster::{ThrusterKind, ThrusterLayout};
-use nalgebra::{DMatrix, Vector2, Vector3};
+use nalgebra::{DMatrix, Matrix3x2, Vector2, Vector3};
 
 /// Penalty per unit of scaled slack; large against the thrust cost (at most
 /// a few units), so any demand the thrusters can meet is met exactly.
@@ -20,6 +24,21 @@ const SLACK_PENALTY: f64 = 1e4;
 
 /// A thruster counts as at its limit when `|F_i| ≥ (1 − 1e-5) F_max,i`.
 const ACTIVE_TOL: f64 = 1e-5;
+
+/// Gap and feasibility tolerance of the clarabel reference solve (its
+/// defaults are 1e-8; tighter, because the reference is what the specialised
+/// solver is tested against and the L1 term dominates the objective).
+const CONIC_TOL: f64 = 1e-10;
+
+/// Which solver produced a [`ConstrainedSolution`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SolveMethod {
+    /// The specialised primal-dual interior-point method (fixed size, no heap).
+    Specialized,
+    /// The general conic solver clarabel: the reference, and the fallback if
+    /// the specialised method does not converge.
+    Conic,
+}
 
 /// What the constrained allocator did with one demand.
 #[derive(Debug, Clone, PartialEq)]
@@ -33,8 +52,10 @@ pub struct ConstrainedSolution {
     pub slack: Vector3<f64>,
     /// Per thruster (original numbering): true when it runs at its thrust limit.
     pub at_limit: [bool; MAX_THRUSTERS],
-    /// Interior-point iterations used.
+    /// Interior-point iterations used by the solver `method` names.
     pub iterations: u32,
+    /// Which solver produced this solution.
+    pub method: SolveMethod,
 }
 
 impl ConstrainedSolution {
@@ -69,6 +90,8 @@ struct Problem {
     te: DMatrix<f64>,
     tau_scale: [f64; 3],
     b: Vec<f64>,
+    /// The same problem for the specialised solver.
+    fast: Ipm,
 }
 
 /// The constrained allocator. Built once per layout (and again after a
@@ -83,6 +106,12 @@ struct Problem {
 /// ```
 ///
 /// which is the pseudo-inverse of eq. (55) whenever no limit binds.
+///
+/// [`solve`](Self::solve) uses a primal-dual interior-point method written for
+/// exactly this structure (one 3 × 3 Cholesky per Newton step, Mehrotra
+/// predictor–corrector, no heap allocation), converged to a complementarity
+/// of 1e-13 in these units; [`solve_conic`](Self::solve_conic) solves the same
+/// problem with clarabel (tolerances 1e-10), the reference and the fallback.
 #[derive(Debug)]
 pub struct Constrained {
     layout: ThrusterLayout,
@@ -164,10 +193,32 @@ impl Constrained {
         Ok(FailureReport { failed: (0..len).filter(|&i| self.failed[i]).collect(), rank, lost_directions: lost })
     }
 
-    /// Allocates `τ₃ = [X, Y, N]` (N, N, N·m) within every thrust limit. Only
-    /// the demand is written into the prepared solver. Refuses a non-finite
-    /// demand; a solver failure is an error, never a silent number.
+    /// Allocates `τ₃ = [X, Y, N]` (N, N, N·m) within every thrust limit with
+    /// the specialised interior-point method; should it not converge, the
+    /// demand goes to [`solve_conic`](Self::solve_conic) and the solution says
+    /// so in [`ConstrainedSolution::method`]. No heap allocation on the
+    /// specialised path. Refuses a non-finite demand; a solver failure is an
+    /// error, never a silent number.
     pub fn solve(&mut self, tau3: &Vector3<f64>) -> Result<ConstrainedSolution, AllocationError> {
+        check_demand(tau3)?;
+        let p = &self.problem;
+        let b = Vector3::new(tau3[0] / p.tau_scale[0], tau3[1] / p.tau_scale[1], tau3[2] / p.tau_scale[2]);
+        let Some(sol) = p.fast.solve(&b) else {
+            return self.solve_conic(tau3);
+        };
+        let mut force = [Vector2::zeros(); MAX_THRUSTERS];
+        for (i, t) in self.layout.thrusters().iter().enumerate() {
+            force[i] = sol.f[i] * t.max_thrust();
+        }
+        Ok(self.finish(tau3, &force, sol.iterations, SolveMethod::Specialized))
+    }
+
+    /// [`solve`](Self::solve) with the general conic solver clarabel
+    /// (second-order cones, gap and feasibility tolerances 1e-10): the
+    /// reference the specialised method is tested against. Only the demand is
+    /// written into the prepared solver; it allocates on the heap and takes
+    /// tens of microseconds.
+    pub fn solve_conic(&mut self, tau3: &Vector3<f64>) -> Result<ConstrainedSolution, AllocationError> {
         check_demand(tau3)?;
         let p = &mut self.problem;
         for j in 0..3 {
@@ -179,11 +230,24 @@ impl Constrained {
         if !matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
             return Err(AllocationError::Solver(format!("status {:?}", sol.status)));
         }
-        let len = self.layout.len();
         let mut force = [Vector2::zeros(); MAX_THRUSTERS];
         for (c, &(t, row)) in p.cols.iter().enumerate() {
             force[t][row] = sol.x[c] * p.col_scale[c];
         }
+        let iterations = sol.iterations;
+        Ok(self.finish(tau3, &force, iterations, SolveMethod::Conic))
+    }
+
+    /// Commands, achieved force and slack from per-thruster forces (N; the
+    /// signed thrust in `x` for a fixed-direction thruster).
+    fn finish(
+        &self,
+        tau3: &Vector3<f64>,
+        force: &[Vector2<f64>; MAX_THRUSTERS],
+        iterations: u32,
+        method: SolveMethod,
+    ) -> ConstrainedSolution {
+        let len = self.layout.len();
         let mut out = AzimuthCommands::zeros(len);
         let mut at_limit = [false; MAX_THRUSTERS];
         let mut tau_achieved = Vector3::zeros();
@@ -206,13 +270,7 @@ impl Constrained {
             let (fx, fy) = if t.kind().fixed_angle().is_some() { (f.x * d.x, f.x * d.y) } else { (f.x, f.y) };
             tau_achieved += Vector3::new(fx, fy, r.x * fy - r.y * fx);
         }
-        Ok(ConstrainedSolution {
-            commands: out,
-            tau_achieved,
-            slack: tau3 - tau_achieved,
-            at_limit,
-            iterations: sol.iterations,
-        })
+        ConstrainedSolution { commands: out, tau_achieved, slack: tau3 - tau_achieved, at_limit, iterations, method }
     }
 
     /// The layout, including failed thrusters.
@@ -346,9 +404,25 @@ fn build(
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .presolve_enable(false)
+        .tol_gap_abs(CONIC_TOL)
+        .tol_gap_rel(CONIC_TOL)
+        .tol_feas(CONIC_TOL)
+        .tol_ktratio(1e-8)
         .build()
         .map_err(|e| AllocationError::Solver(format!("settings: {e}")))?;
     let solver =
         DefaultSolver::new(&p, &q, &a, &b, &cones, settings).map_err(|e| AllocationError::Solver(e.to_string()))?;
-    Ok(Problem { solver, cols, col_scale, te, tau_scale, b })
+    // The specialised solver's blocks: the same scaled columns, per thruster.
+    let mut blocks = [Block { a: Matrix3x2::zeros(), p: 1.0, on: false }; MAX_THRUSTERS];
+    for (c, &(t, r)) in cols.iter().enumerate() {
+        let bl = &mut blocks[t];
+        bl.on = true;
+        bl.p = weights[t] * (col_scale[c] / f_ref).powi(2);
+        for j in 0..3 {
+            bl.a[(j, r)] = te[(j, c)] * col_scale[c] / tau_scale[j];
+        }
+    }
+    let penalty = Vector3::from_fn(|j, _| SLACK_PENALTY * slack_weights[j]);
+    let fast = Ipm::new(blocks, penalty);
+    Ok(Problem { solver, cols, col_scale, te, tau_scale, b, fast })
 }

@@ -41,10 +41,11 @@
 pub mod config;
 pub mod constrained;
 pub mod error;
+mod ipm;
 pub mod pinv;
 
 pub use config::{Column, ThrustConfig, extended_te};
-pub use constrained::{Constrained, ConstrainedSolution, FailureReport};
+pub use constrained::{Constrained, ConstrainedSolution, FailureReport, SolveMethod};
 pub use error::AllocationError;
 pub use keel_models::thruster::ThrusterLayout;
 pub use pinv::{AzimuthCommands, PseudoInverse};
