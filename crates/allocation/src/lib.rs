@@ -13,8 +13,10 @@
 //!   `n_i = √(|F_i|/K)`, `α_i = atan2(F_y, F_x)` with no heap allocation.
 //! - [`Constrained`]: thrust limits `|F_i| ≤ F_max,i` as exact second-order
 //!   cones, the unmet part of the demand as a heavily weighted slack, solved
-//!   with `clarabel`; built once, only the demand is updated per solve; a
-//!   failed thruster is removed and the rest re-planned.
+//!   by a fixed-size primal-dual interior-point method written for this
+//!   problem (no heap), with `clarabel` as the tested-against reference
+//!   ([`Constrained::solve_conic`]) and fallback; built once; a failed
+//!   thruster is removed and the rest re-planned.
 //!
 //! ```
 //! use keel_allocation::PseudoInverse;
