@@ -183,6 +183,12 @@ pub fn error_ned(eta: &Vector3<f64>, eta_d: &Vector3<f64>) -> Vector3<f64> {
 pub struct DpPid {
     gains: DpGains,
     tau_max: Vector3<f64>,
+    /// `1 / tau_max` per channel (0 for no limit), so the anti-windup test
+    /// multiplies instead of dividing every sample.
+    inv_tau_max: Vector3<f64>,
+    /// False when `Ki = 0` (a PD): the integral terms are then skipped, with
+    /// the same output and integrator state.
+    has_integral: bool,
     h: f64,
     z: Vector3<f64>,
 }
@@ -199,7 +205,9 @@ impl DpPid {
         for (i, t) in tau_max.iter().enumerate() {
             limit(&format!("tau_max[{i}]"), *t)?;
         }
-        Ok(Self { gains, tau_max: Vector3::from(tau_max), h, z: Vector3::zeros() })
+        let tau_max = Vector3::from(tau_max);
+        let has_integral = gains.ki != Matrix3::zeros();
+        Ok(Self { gains, tau_max, inv_tau_max: tau_max.map(|t| 1.0 / t), has_integral, h, z: Vector3::zeros() })
     }
 
     /// One control step: the saturated body `τ` for position/heading `eta`
@@ -222,23 +230,34 @@ impl DpPid {
         eta_d: &Vector3<f64>,
         eta_d_dot: &Vector3<f64>,
     ) -> Result<Vector3<f64>, ControlError> {
-        for (name, v) in [("eta", eta), ("nu", nu), ("eta_d", eta_d), ("eta_d_dot", eta_d_dot)] {
-            for (i, x) in v.iter().enumerate() {
-                if !x.is_finite() {
-                    return Err(ControlError::NonFinite { what: format!("{name}[{i}]"), value: *x });
+        // The same one-sum test first, then the entry-by-entry search that names the input.
+        if !(eta.sum() + nu.sum() + eta_d.sum() + eta_d_dot.sum()).is_finite() {
+            for (name, v) in [("eta", eta), ("nu", nu), ("eta_d", eta_d), ("eta_d_dot", eta_d_dot)] {
+                for (i, x) in v.iter().enumerate() {
+                    if !x.is_finite() {
+                        return Err(ControlError::NonFinite { what: format!("{name}[{i}]"), value: *x });
+                    }
                 }
             }
         }
         let rt = yaw3(eta[2]).transpose();
         let e = error_ned(eta, eta_d);
         let pd = -(self.gains.kp * (rt * e)) - self.gains.kd * (nu - rt * eta_d_dot);
-        let old = pd - self.gains.ki * (rt * self.z);
         let z_new = self.z + e * self.h;
-        let new = pd - self.gains.ki * (rt * z_new);
-        ensure_no_overflow3("tau", &old)?;
-        ensure_no_overflow3("integral", &z_new)?;
-        ensure_no_overflow3("tau", &new)?;
-        if excess(&new, &self.tau_max) <= excess(&old, &self.tau_max) {
+        let (old, new) = if self.has_integral {
+            (pd - self.gains.ki * (rt * self.z), pd - self.gains.ki * (rt * z_new))
+        } else {
+            (pd, pd)
+        };
+        // One test on the hot path; the entry is named only when something overflowed.
+        // A NaN or ±∞ entry always makes the sum non-finite; a sum that merely
+        // overflows sends finite vectors through the exact checks, which pass.
+        if !(old.sum() + z_new.sum() + new.sum()).is_finite() {
+            ensure_no_overflow3("tau", &old)?;
+            ensure_no_overflow3("integral", &z_new)?;
+            ensure_no_overflow3("tau", &new)?;
+        }
+        if excess(&new, &self.tau_max, &self.inv_tau_max) <= excess(&old, &self.tau_max, &self.inv_tau_max) {
             self.z = z_new;
         }
         Ok(Vector3::new(sat(old[0], self.tau_max[0]), sat(old[1], self.tau_max[1]), sat(old[2], self.tau_max[2])))
@@ -265,9 +284,10 @@ impl DpPid {
     }
 }
 
-/// How far `tau` lies outside `[-max, max]`, each channel scaled by its limit.
-fn excess(tau: &Vector3<f64>, max: &Vector3<f64>) -> f64 {
-    (0..3).map(|i| ((tau[i].abs() - max[i]).max(0.0) / max[i]).min(f64::MAX)).sum()
+/// How far `tau` lies outside `[-max, max]`, each channel scaled by its limit
+/// (`inv_max = 1/max`, 0 for an infinite limit).
+fn excess(tau: &Vector3<f64>, max: &Vector3<f64>, inv_max: &Vector3<f64>) -> f64 {
+    (0..3).map(|i| ((tau[i].abs() - max[i]).max(0.0) * inv_max[i]).min(f64::MAX)).sum()
 }
 
 /// Checks a computed 3-vector for overflow, naming the entry `what[i]`.
