@@ -90,9 +90,90 @@ pub struct Rig {
     g: Matrix6<f64>,
     m: Matrix6<f64>,
     m_inv: Matrix6<f64>,
-    /// The columns of `[M⁻¹, −M⁻¹D, −M⁻¹G]`, so that eq. (34) solved for the
-    /// acceleration is one 6 × 18 product with `[τ; ν_r; η]`.
-    response: [Vector6<f64>; 18],
+    /// `[M⁻¹, −M⁻¹D, −M⁻¹G]`, so that eq. (34) solved for the acceleration
+    /// is one product with `[τ; ν_r; η]`.
+    response: Response,
+}
+
+/// The longitudinal degrees of freedom {surge, heave, pitch} and the lateral
+/// ones {sway, roll, yaw}: for a vessel symmetric about its xz-plane
+/// (port–starboard), M, D and G couple nothing across the two groups.
+const LONGITUDINAL: [usize; 3] = [0, 2, 4];
+const LATERAL: [usize; 3] = [1, 3, 5];
+
+/// True when `a` couples no longitudinal DOF with a lateral one.
+fn decoupled(a: &Matrix6<f64>) -> bool {
+    for i in LONGITUDINAL {
+        for j in LATERAL {
+            if a[(i, j)] != 0.0 || a[(j, i)] != 0.0 {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// The 9 columns (the group's three DOFs in each of the three blocks) of the
+/// group's three rows.
+fn group_columns(blocks: &[Matrix6<f64>; 3], dofs: [usize; 3]) -> [Vector3<f64>; 9] {
+    let mut cols = [Vector3::zeros(); 9];
+    for (b, block) in blocks.iter().enumerate() {
+        for (k, &j) in dofs.iter().enumerate() {
+            cols[3 * b + k] = Vector3::new(block[(dofs[0], j)], block[(dofs[1], j)], block[(dofs[2], j)]);
+        }
+    }
+    cols
+}
+
+/// `[M⁻¹, −M⁻¹D, −M⁻¹G]` stored for the product with `[τ; ν_r; η]`.
+#[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant, reason = "stored inline on purpose: one Rig holds one, read every derivative")]
+enum Response {
+    /// Any rig: the 18 columns.
+    Dense([Vector6<f64>; 18]),
+    /// A port–starboard symmetric rig: per group, the 9 columns (its three
+    /// DOFs of τ, ν_r, η) of its three rows — 54 products instead of 108.
+    Split { long: [Vector3<f64>; 9], lat: [Vector3<f64>; 9] },
+}
+
+impl Response {
+    fn new(m: &Matrix6<f64>, m_inv: &Matrix6<f64>, d: &Matrix6<f64>, g: &Matrix6<f64>) -> Self {
+        let blocks = [*m_inv, -(m_inv * d), -(m_inv * g)];
+        if decoupled(m) && decoupled(d) && decoupled(g) {
+            Response::Split { long: group_columns(&blocks, LONGITUDINAL), lat: group_columns(&blocks, LATERAL) }
+        } else {
+            let mut cols = [Vector6::zeros(); 18];
+            for (b, block) in blocks.iter().enumerate() {
+                for j in 0..6 {
+                    cols[6 * b + j] = block.column(j).into_owned();
+                }
+            }
+            Response::Dense(cols)
+        }
+    }
+
+    /// `M⁻¹(τ − D ν_r − G η)`.
+    #[inline]
+    fn apply(&self, tau: &Vector6<f64>, nu_r: &Vector6<f64>, eta: &Vector6<f64>) -> Vector6<f64> {
+        match self {
+            Response::Dense(cols) => {
+                let mut acc = Vector6::zeros();
+                for j in 0..6 {
+                    acc += cols[j] * tau[j] + cols[6 + j] * nu_r[j] + cols[12 + j] * eta[j];
+                }
+                acc
+            }
+            Response::Split { long, lat } => {
+                let (mut l, mut t) = (Vector3::zeros(), Vector3::zeros());
+                for k in 0..3 {
+                    let (i, j) = (LONGITUDINAL[k], LATERAL[k]);
+                    l += long[k] * tau[i] + long[3 + k] * nu_r[i] + long[6 + k] * eta[i];
+                    t += lat[k] * tau[j] + lat[3 + k] * nu_r[j] + lat[6 + k] * eta[j];
+                }
+                Vector6::new(l[0], t[0], l[1], t[1], l[2], t[2])
+            }
+        }
+    }
 }
 
 /// The 3-DOF horizontal-plane model of eq. (41)–(43): surge, sway and yaw
@@ -233,13 +314,7 @@ impl Rig {
             kind: "",
             min_eig: f64::NAN,
         })?;
-        let mut response = [Vector6::zeros(); 18];
-        let (md, mg) = (-(m_inv * d), -(m_inv * g));
-        for j in 0..6 {
-            response[j] = m_inv.column(j).into_owned();
-            response[6 + j] = md.column(j).into_owned();
-            response[12 + j] = mg.column(j).into_owned();
-        }
+        let response = Response::new(&m, &m_inv, &d, &g);
         Ok(Rig { name: String::new(), description: String::new(), mass, m_rb, m_a, d, g, m, m_inv, response })
     }
 
@@ -327,25 +402,24 @@ impl Rig {
         let w = Vector3::new(nu[3], nu[4], nu[5]);
         let lin = r * v;
         // (sin φ q + cos φ r) / cos θ and cos φ q − sin φ r.
-        let a = (cth_sphi * w[1] + cth_cphi * w[2]) / (cth * cth);
-        let ang = Vector3::new(w[0] + a * sth, (cth_cphi * w[1] - cth_sphi * w[2]) / cth, a);
+        let inv_cth = 1.0 / cth;
+        let a = (cth_sphi * w[1] + cth_cphi * w[2]) * (inv_cth * inv_cth);
+        let ang = Vector3::new(w[0] + a * sth, (cth_cphi * w[1] - cth_sphi * w[2]) * inv_cth, a);
         let eta_dot = Vector6::new(lin[0], lin[1], lin[2], ang[0], ang[1], ang[2]);
 
         let vc_b = r.tr_mul(current_n);
         let nu_r = relative_velocity(nu, &vc_b);
-        // ν̇_r = M⁻¹(τ − D ν_r − G η), eq. (34)/(39), as one sum over the
-        // precomputed columns (the same product, about half the instructions
-        // of three 6 × 6 products).
-        let mut nu_dot = Vector6::zeros();
-        for j in 0..6 {
-            nu_dot += self.response[j] * tau[j] + self.response[6 + j] * nu_r[j] + self.response[12 + j] * eta[j];
-        }
+        // ν̇_r = M⁻¹(τ − D ν_r − G η), eq. (34)/(39), from the precomputed
+        // columns (split into the two decoupled groups when the rig allows).
+        let mut nu_dot = self.response.apply(tau, &nu_r, eta);
         let vc_dot = body_current_rate(&w, &vc_b);
         nu_dot[0] += vc_dot[0];
         nu_dot[1] += vc_dot[1];
         nu_dot[2] += vc_dot[2];
 
-        if eta_dot.iter().chain(nu_dot.iter()).all(|x| x.is_finite()) {
+        // A NaN or ±∞ entry makes the sum non-finite; a sum that merely
+        // overflows goes through the exact checks below, which then pass.
+        if (eta_dot.sum() + nu_dot.sum()).is_finite() {
             Ok((eta_dot, nu_dot))
         } else {
             ensure_finite_vector(eta.as_slice(), "eta")?;
@@ -397,6 +471,40 @@ impl Rig {
     pub fn reduce_3dof(&self) -> Dof3 {
         let pick = |m: &Matrix6<f64>| Matrix3::from_fn(|i, j| m[(HORIZONTAL[i], HORIZONTAL[j])]);
         Dof3 { m: pick(&self.m), d: pick(&self.d) }
+    }
+}
+
+#[cfg(test)]
+mod response_tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The split product of a port–starboard symmetric rig equals
+        /// M⁻¹(τ − D ν_r − G η) evaluated densely, and a rig with a coupling
+        /// across the groups takes the dense path.
+        #[test]
+        fn split_and_dense_products_agree(z in proptest::collection::vec(-10.0f64..10.0, 18), coupling in 1e3f64..1e5) {
+            let rig = Rig::builtin("exam2018").unwrap();
+            let split = matches!(rig.response, Response::Split { .. });
+            prop_assert!(split);
+            let tau = Vector6::from_column_slice(&z[0..6]) * 1e6;
+            let nu_r = Vector6::from_column_slice(&z[6..12]);
+            let eta = Vector6::from_column_slice(&z[12..18]) * 0.01;
+            let dense = rig.m_inv * (tau - rig.d * nu_r - rig.g * eta);
+            let fast = rig.response.apply(&tau, &nu_r, &eta);
+            prop_assert!((fast - dense).amax() <= 1e-12 * (1.0 + dense.amax()), "{} vs {}", fast, dense);
+
+            let mut d = rig.d;
+            d[(0, 1)] = coupling;
+            d[(1, 0)] = coupling;
+            let coupled = Rig::new(rig.mass, rig.m_rb, rig.m_a, d, rig.g).unwrap();
+            let dense_path = matches!(coupled.response, Response::Dense(_));
+            prop_assert!(dense_path);
+            let dense = coupled.m_inv * (tau - d * nu_r - coupled.g * eta);
+            let fast = coupled.response.apply(&tau, &nu_r, &eta);
+            prop_assert!((fast - dense).amax() <= 1e-12 * (1.0 + dense.amax()));
+        }
     }
 }
 

@@ -7,8 +7,8 @@
 //! z down, origin CO), forces in newtons, moments in newton-metres,
 //! revolutions `n` in rev/s, angles in radians. `K` is in N/(rev/s)² = N·s².
 
-use keel_math::ssa;
 use keel_math::trig::sin_cos;
+use keel_math::{sat, ssa};
 use nalgebra::{Matrix6x2, Vector2, Vector3, Vector6};
 use std::f64::consts::FRAC_PI_2;
 
@@ -369,11 +369,15 @@ impl ThrusterActuator {
     /// non-positive `dt`, leaving the state unchanged.
     #[inline]
     pub fn step(&mut self, n_cmd: f64, alpha_cmd: f64, dt: f64) -> Result<(f64, f64), ThrusterError> {
-        finite(|| "n command".into(), n_cmd)?;
-        finite(|| "alpha command".into(), alpha_cmd)?;
-        finite(|| "dt".into(), dt)?;
-        positive(|| "dt".into(), dt)?;
-        let target = n_cmd.clamp(-self.limits.n_max, self.limits.n_max);
+        // One test on the hot path (a NaN or ±∞ makes the sum non-finite), the
+        // named checks only when it fails.
+        if !((n_cmd + alpha_cmd + dt).is_finite() && dt > 0.0) {
+            finite(|| "n command".into(), n_cmd)?;
+            finite(|| "alpha command".into(), alpha_cmd)?;
+            finite(|| "dt".into(), dt)?;
+            positive(|| "dt".into(), dt)?;
+        }
+        let target = sat(n_cmd, self.limits.n_max);
         let wanted = match self.lag {
             Some(t) => {
                 if self.lag_factor.0 != dt {
@@ -384,10 +388,10 @@ impl ThrusterActuator {
             None => target,
         };
         let dn_max = self.limits.n_rate_max * dt;
-        self.n += (wanted - self.n).clamp(-dn_max, dn_max);
+        self.n += sat(wanted - self.n, dn_max);
         if self.fixed_angle.is_none() {
             let da_max = self.limits.alpha_rate_max * dt;
-            let turn = ssa(alpha_cmd - self.alpha).clamp(-da_max, da_max);
+            let turn = sat(ssa(alpha_cmd - self.alpha), da_max);
             if turn != 0.0 {
                 self.alpha = ssa(self.alpha + turn);
                 let (s, c) = sin_cos(self.alpha);
