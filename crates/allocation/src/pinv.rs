@@ -56,6 +56,8 @@ impl AzimuthCommands {
 pub(crate) struct Extract {
     /// Thrust coefficient K (N/(rev/s)²).
     pub k: f64,
+    /// `1/K`, so extraction multiplies.
+    pub inv_k: f64,
     /// `Some(angle)` for a fixed-direction thruster.
     pub fixed: Option<f64>,
 }
@@ -68,8 +70,8 @@ impl Extract {
     #[inline]
     pub fn command(&self, f: Vector2<f64>) -> (f64, f64) {
         match self.fixed {
-            None => (((f.x * f.x + f.y * f.y).sqrt() / self.k).sqrt(), atan2(f.y, f.x)),
-            Some(a) => (f.x.signum() * (f.x.abs() / self.k).sqrt(), a),
+            None => (((f.x * f.x + f.y * f.y).sqrt() * self.inv_k).sqrt(), atan2(f.y, f.x)),
+            Some(a) => (f.x.signum() * (f.x.abs() * self.inv_k).sqrt(), a),
         }
     }
 }
@@ -102,9 +104,9 @@ pub(crate) fn check_weights(weights: &[f64], len: usize) -> Result<(), Allocatio
 }
 
 pub(crate) fn extract_data(layout: &ThrusterLayout) -> [Extract; MAX_THRUSTERS] {
-    let mut e = [Extract { k: 1.0, fixed: None }; MAX_THRUSTERS];
+    let mut e = [Extract { k: 1.0, inv_k: 1.0, fixed: None }; MAX_THRUSTERS];
     for (slot, t) in e.iter_mut().zip(layout.thrusters()) {
-        *slot = Extract { k: t.k(), fixed: t.kind().fixed_angle() };
+        *slot = Extract { k: t.k(), inv_k: 1.0 / t.k(), fixed: t.kind().fixed_angle() };
     }
     e
 }

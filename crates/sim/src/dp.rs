@@ -562,6 +562,8 @@ pub struct ThrusterDrive {
     actuators: Vec<ThrusterActuator>,
     /// Per thruster the 6 × 2 map from its horizontal force to `[F; r × F]`.
     force_maps: [Matrix6x2<f64>; MAX_THRUSTERS],
+    /// Per thruster `K` (N/(rev/s)²): the commanded `|F| = K n²`.
+    ks: [f64; MAX_THRUSTERS],
     failed: [bool; MAX_THRUSTERS],
     /// Actual `(n, α)` per thruster (rev/s, rad).
     actual: [(f64, f64); MAX_THRUSTERS],
@@ -594,14 +596,17 @@ impl ThrusterDrive {
         let actuators =
             layout.thrusters().iter().map(|t| ThrusterActuator::new(t, lag)).collect::<Result<Vec<_>, _>>()?;
         let mut force_maps = [Matrix6x2::zeros(); MAX_THRUSTERS];
-        for (m, t) in force_maps.iter_mut().zip(layout.thrusters()) {
+        let mut ks = [0.0; MAX_THRUSTERS];
+        for ((m, k), t) in force_maps.iter_mut().zip(ks.iter_mut()).zip(layout.thrusters()) {
             *m = t.force_map();
+            *k = t.k();
         }
         Ok(Self {
             layout,
             allocator,
             actuators,
             force_maps,
+            ks,
             failed: [false; MAX_THRUSTERS],
             actual: [(0.0, 0.0); MAX_THRUSTERS],
             commanded: [0.0; MAX_THRUSTERS],
@@ -668,9 +673,11 @@ impl ThrusterDrive {
             Allocator::Pinv { alloc, map } => {
                 let a = &mut self.pinv_out;
                 alloc.allocate_into(tau3, a)?;
-                for (j, (&c, f)) in a.as_slice().iter().zip(a.forces()).enumerate() {
-                    cmd[map[j]] = c;
-                    self.commanded[map[j]] = f.norm();
+                for (j, &c) in a.as_slice().iter().enumerate() {
+                    let i = map[j];
+                    cmd[i] = c;
+                    // |F| = K n², without a second square root.
+                    self.commanded[i] = self.ks[i] * c.0 * c.0;
                 }
             }
             Allocator::Constrained(c) => {
