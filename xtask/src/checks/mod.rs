@@ -13,6 +13,7 @@ mod p2_models;
 mod p3_control;
 mod p3_guidance;
 
+use rayon::prelude::*;
 use serde_json::{Map, Value, json};
 use std::fmt::Write as _;
 
@@ -112,7 +113,9 @@ pub fn run_all(only: Option<&str>) -> Result<Vec<Report>, String> {
         let ids: Vec<&str> = registry().iter().map(|c| c.id).collect();
         return Err(format!("no check with id {:?}; known: {}", only.unwrap_or(""), ids.join(", ")));
     }
-    Ok(checks.iter().map(run_one).collect())
+    // Checks are independent and deterministic (seeded): run them on every
+    // core; `collect` keeps registry order.
+    Ok(checks.par_iter().map(run_one).collect())
 }
 
 fn run_one(c: &Check) -> Report {

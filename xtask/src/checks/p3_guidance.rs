@@ -10,6 +10,7 @@ use keel_math::{rotation::yaw2, ssa};
 use keel_sim::tracking::{AimKind, Observation, Setpoint, TrackingConfig, simulate, simulate_with};
 use nalgebra::{Matrix3, Vector2};
 use rand::{RngExt, SeedableRng, rngs::StdRng};
+use rayon::prelude::*;
 use std::f64::consts::PI;
 
 pub fn checks() -> Vec<Check> {
@@ -181,49 +182,60 @@ fn sweep(aim: AimKind) -> Result<Sweep, Box<dyn std::error::Error>> {
         orbit_range_min: f64::INFINITY,
         orbit_range_max: 0.0,
     };
+    let mut grid = Vec::new();
     for &u_t in &[0.5, 1.0, 2.0, 3.0] {
         for &u_max in &[1.0, 3.0] {
             for &delta in &[50.0, 100.0, 200.0, 400.0] {
                 for &omega in &[0.03, 0.1, 0.3] {
-                    let mut cfg = TrackingConfig { duration, ..TrackingConfig::default() };
-                    cfg.guidance.aim = aim;
-                    cfg.guidance.offset = [l, 0.0];
-                    cfg.guidance.u_a_max = u_max;
-                    cfg.guidance.delta = delta;
-                    cfg.target.speed = u_t;
-                    cfg.autopilot.heading_omega = omega;
-                    let zeta = cfg.autopilot.heading_zeta;
-                    let run = simulate(&cfg)?;
-                    let sm = run.summary;
-                    // Converging to the point (slow decays still show some spread in the last quarter),
-                    // as opposed to orbiting the target with a spread of tens of metres.
-                    let at_point = (sm.final_relative[0] - l).abs() < 2.0 && sm.final_relative[1].abs() < 2.0;
-                    let settled = at_point && sm.tail_spread < 5.0 && sm.final_heading_error.abs() < 1e-2;
-                    let c = u_max / delta;
-                    let g_ship = c * l / u_t;
-                    let g = if aim == AimKind::ShipHeadingOffset { g_ship } else { 0.0 };
-                    let rate = offset_loop_growth_rate(c, g, omega, zeta);
-                    let wrong_rate = offset_loop_growth_rate(c, if g == 0.0 { g_ship } else { 0.0 }, omega, zeta);
-                    s.runs += 1;
-                    s.settled += settled as usize;
-                    // Decay by less than e^-5 over the run, or growth slower than that: too close to call.
-                    if rate.abs() < 5.0 / duration {
-                        s.marginal += 1;
-                    } else {
-                        s.stable_predicted += (rate < 0.0) as usize;
-                        s.agree += ((rate < 0.0) == settled) as usize;
-                    }
-                    if wrong_rate.abs() >= 5.0 / duration {
-                        s.agree_wrong_model += ((wrong_rate < 0.0) == settled) as usize;
-                    }
-                    if !settled {
-                        let r = run.recorder.column("range").unwrap_or(&[]);
-                        let tail = &r[r.len() * 3 / 4..];
-                        s.orbit_range_min = tail.iter().copied().fold(s.orbit_range_min, f64::min);
-                        s.orbit_range_max = tail.iter().copied().fold(s.orbit_range_max, f64::max);
-                    }
+                    grid.push((u_t, u_max, delta, omega));
                 }
             }
+        }
+    }
+    let config = |&(u_t, u_max, delta, omega): &(f64, f64, f64, f64)| {
+        let mut cfg = TrackingConfig { duration, ..TrackingConfig::default() };
+        cfg.guidance.aim = aim;
+        cfg.guidance.offset = [l, 0.0];
+        cfg.guidance.u_a_max = u_max;
+        cfg.guidance.delta = delta;
+        cfg.target.speed = u_t;
+        cfg.autopilot.heading_omega = omega;
+        cfg
+    };
+    // The runs are independent: simulate them on every core, then tally in grid order.
+    let runs: Vec<_> = grid.par_iter().map(|p| simulate(&config(p))).collect();
+    for (p, run) in grid.iter().zip(runs) {
+        let (u_t, u_max, delta, _) = *p;
+        let cfg = config(p);
+        let (omega, zeta) = (cfg.autopilot.heading_omega, cfg.autopilot.heading_zeta);
+        let run = run?;
+        let sm = run.summary;
+        // Converging to the point (slow decays still show some spread in the last quarter),
+        // as opposed to orbiting the target with a spread of tens of metres.
+        let at_point = (sm.final_relative[0] - l).abs() < 2.0 && sm.final_relative[1].abs() < 2.0;
+        let settled = at_point && sm.tail_spread < 5.0 && sm.final_heading_error.abs() < 1e-2;
+        let c = u_max / delta;
+        let g_ship = c * l / u_t;
+        let g = if aim == AimKind::ShipHeadingOffset { g_ship } else { 0.0 };
+        let rate = offset_loop_growth_rate(c, g, omega, zeta);
+        let wrong_rate = offset_loop_growth_rate(c, if g == 0.0 { g_ship } else { 0.0 }, omega, zeta);
+        s.runs += 1;
+        s.settled += settled as usize;
+        // Decay by less than e^-5 over the run, or growth slower than that: too close to call.
+        if rate.abs() < 5.0 / duration {
+            s.marginal += 1;
+        } else {
+            s.stable_predicted += (rate < 0.0) as usize;
+            s.agree += ((rate < 0.0) == settled) as usize;
+        }
+        if wrong_rate.abs() >= 5.0 / duration {
+            s.agree_wrong_model += ((wrong_rate < 0.0) == settled) as usize;
+        }
+        if !settled {
+            let r = run.recorder.column("range").unwrap_or(&[]);
+            let tail = &r[r.len() * 3 / 4..];
+            s.orbit_range_min = tail.iter().copied().fold(s.orbit_range_min, f64::min);
+            s.orbit_range_max = tail.iter().copied().fold(s.orbit_range_max, f64::max);
         }
     }
     Ok(s)
