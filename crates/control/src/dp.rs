@@ -36,7 +36,7 @@
 //! diagonal in sway–yaw); pole placement does not need symmetry.
 
 use crate::error::{ControlError, finite, limit, no_overflow, positive, sym_part_definite};
-use keel_math::{rotation::yaw3, sat, ssa, validate};
+use keel_math::{rotation::yaw3, sat, ssa, trig::sin_cos, validate};
 use nalgebra::{Matrix3, Vector3};
 
 /// PID gain matrices of the DP law, all acting in body axes:
@@ -240,12 +240,14 @@ impl DpPid {
                 }
             }
         }
-        let rt = yaw3(eta[2]).transpose();
+        // Rᵀ(ψ) v as the planar rotation it is (yaw3's transpose, without the 3 × 3 product).
+        let (s, c) = sin_cos(eta[2]);
+        let rt = |v: &Vector3<f64>| Vector3::new(c * v[0] + s * v[1], c * v[1] - s * v[0], v[2]);
         let e = error_ned(eta, eta_d);
-        let pd = -(self.gains.kp * (rt * e)) - self.gains.kd * (nu - rt * eta_d_dot);
+        let pd = -(self.gains.kp * rt(&e)) - self.gains.kd * (nu - rt(eta_d_dot));
         let z_new = self.z + e * self.h;
         let (old, new) = if self.has_integral {
-            (pd - self.gains.ki * (rt * self.z), pd - self.gains.ki * (rt * z_new))
+            (pd - self.gains.ki * rt(&self.z), pd - self.gains.ki * rt(&z_new))
         } else {
             (pd, pd)
         };

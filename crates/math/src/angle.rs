@@ -30,6 +30,7 @@ pub fn ssa(x: f64) -> f64 {
 
 /// Saturation: clamps `x` to `[-limit, limit]`. A negative `limit` is taken by
 /// its magnitude; NaN stays NaN.
+#[inline]
 pub fn sat(x: f64, limit: f64) -> f64 {
     let l = limit.abs();
     if x > l {

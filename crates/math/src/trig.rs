@@ -29,10 +29,13 @@ const C12: f64 = 1.0 / 479_001_600.0;
 /// far under half a unit in the last place of the results.
 #[inline]
 fn series(r: f64) -> (f64, f64) {
+    // Estrin's scheme in r², for a short dependency chain.
     let r2 = r * r;
-    let s = r + r * r2 * (S3 + r2 * (S5 + r2 * (S7 + r2 * (S9 + r2 * S11))));
-    let c = 1.0 + r2 * (C2 + r2 * (C4 + r2 * (C6 + r2 * (C8 + r2 * (C10 + r2 * C12)))));
-    (s, c)
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let ps = (S3 + r2 * S5) + r4 * (S7 + r2 * S9) + r8 * S11;
+    let pc = (C2 + r2 * C4) + r4 * (C6 + r2 * C8) + r8 * (C10 + r2 * C12);
+    (r + r * r2 * ps, 1.0 + r2 * pc)
 }
 
 /// π/8 in three parts: the first two have 32 significant bits, so `k` times
@@ -98,7 +101,8 @@ const FRAC_PI_2_LO: f64 = 6.123_233_995_736_766e-17;
 /// zeros (`atan2(−0, −1) = −π`).
 ///
 /// Finite, not-both-zero arguments are reduced to `t = min/max ∈ [0, 1]`, then
-/// to `u = (t − c)/(1 + t c)` about the nearest `c = k/4`, so
+/// to `u = (t − c)/(1 + t c)` about the nearest `c = k/4` (one division in
+/// all), so
 /// `atan t = atan c + atan u` with `|u| ≤ 0.125`, where the odd Taylor series to
 /// u¹⁷ is exact to double precision; the octant is restored with π/2 and π
 /// carried in two parts. Agrees with libm to a few units in the last place
@@ -111,20 +115,27 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     if !(den > 0.0 && den.is_finite()) {
         return y.atan2(x);
     }
-    let t = num / den;
-    // The nearest quarter, k ∈ {0, …, 4} (t ≤ 1); a truncating cast of a
-    // non-negative number rounds half up without a libm call.
-    let k = (t * 4.0 + 0.5) as usize;
+    // The nearest quarter c = k/4 to t = num/den ∈ [0, 1], by comparisons
+    // (no division), and u = (t − c)/(1 + t c) written with one division.
+    let q = 4.0 * num;
+    let k = usize::from(q > 0.5 * den)
+        + usize::from(q > 1.5 * den)
+        + usize::from(q > 2.5 * den)
+        + usize::from(q > 3.5 * den);
     let c = k as f64 * 0.25;
-    let u = (t - c) / (1.0 + t * c);
-    let u2 = u * u;
-    let series = u
-        * (1.0
-            - u2 * (1.0 / 3.0
-                - u2 * (1.0 / 5.0
-                    - u2 * (1.0 / 7.0
-                        - u2 * (1.0 / 9.0
-                            - u2 * (1.0 / 11.0 - u2 * (1.0 / 13.0 - u2 * (1.0 / 15.0 - u2 * (1.0 / 17.0)))))))));
+    let u = (num - c * den) / (den + c * num);
+    // atan u = u (1 − w/3 + w²/5 − … + w⁸/17), w = u², evaluated by Estrin's
+    // scheme: independent pairs joined by w², w⁴, w⁸, a short dependency chain
+    // instead of Horner's nine.
+    let w = u * u;
+    let w2 = w * w;
+    let w4 = w2 * w2;
+    let p01 = 1.0 - w * (1.0 / 3.0);
+    let p23 = 1.0 / 5.0 - w * (1.0 / 7.0);
+    let p45 = 1.0 / 9.0 - w * (1.0 / 11.0);
+    let p67 = 1.0 / 13.0 - w * (1.0 / 15.0);
+    let poly = (p01 + w2 * p23) + w4 * ((p45 + w2 * p67) + w4 * (1.0 / 17.0));
+    let series = u * poly;
     let mut a = ATAN_QUARTERS.get(k).copied().unwrap_or(PI / 4.0) + series;
     if ay > ax {
         a = (FRAC_PI_2 - a) + FRAC_PI_2_LO;

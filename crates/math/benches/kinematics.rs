@@ -1,0 +1,30 @@
+//! Kinematics hot paths: the 6-DOF transformation J(η) of eq. (33) and the
+//! trigonometry every rotation is built from (keel-math's `sin_cos`/`atan2`
+//! next to libm's, so the gain is measured, not claimed).
+#![allow(clippy::unwrap_used, missing_docs)]
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use keel_math::rotation::jzyx;
+use keel_math::trig::{atan2, sin_cos};
+use nalgebra::Vector6;
+use std::hint::black_box;
+
+fn benches(c: &mut Criterion) {
+    // A rig attitude: small roll and pitch, a general heading.
+    let eta = Vector6::new(10.0, -5.0, 0.5, 0.02, -0.01, 0.7);
+    c.bench_function("jzyx", |b| b.iter(|| jzyx(black_box(&eta)).unwrap()));
+    // Angles spread over every octant, so no branch is favoured.
+    let xs: Vec<f64> = (0..64).map(|i| -3.1 + 0.1 * f64::from(i)).collect();
+    c.bench_function("sin_cos_keel_x64", |b| {
+        b.iter(|| xs.iter().map(|&x| sin_cos(black_box(x))).fold(0.0, |a, (s, c)| a + s + c))
+    });
+    c.bench_function("sin_cos_libm_x64", |b| {
+        b.iter(|| xs.iter().map(|&x| black_box(x).sin_cos()).fold(0.0, |a, (s, c)| a + s + c))
+    });
+    let pts: Vec<(f64, f64)> = xs.iter().map(|&x| (3.0 * x.sin(), 3.0 * x.cos())).collect();
+    c.bench_function("atan2_keel_x64", |b| b.iter(|| pts.iter().map(|&(y, x)| atan2(black_box(y), x)).sum::<f64>()));
+    c.bench_function("atan2_libm_x64", |b| b.iter(|| pts.iter().map(|&(y, x)| black_box(y).atan2(x)).sum::<f64>()));
+}
+
+criterion_group!(kinematics, benches);
+criterion_main!(kinematics);
