@@ -398,8 +398,15 @@ pub fn simulate_with(
                 return;
             }
         };
-        let (delta, tau) = match (heading.update(x[2], x[3], sp.psi_d, 0.0), speed.update(x[4], sp.u_d, 0.0)) {
-            (Ok(d), Ok(t)) => (d, t),
+        // Both autopilots advance together or not at all: update copies and
+        // keep them only if both accept the sample.
+        let (mut next_heading, mut next_speed) = (heading, speed);
+        let (delta, tau) = match (next_heading.update(x[2], x[3], sp.psi_d, 0.0), next_speed.update(x[4], sp.u_d, 0.0))
+        {
+            (Ok(d), Ok(t)) => {
+                (heading, speed) = (next_heading, next_speed);
+                (d, t)
+            }
             (Err(e), _) | (_, Err(e)) => {
                 failure = Some(TrackingError::Control(e.to_string()));
                 return;
