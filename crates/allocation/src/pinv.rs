@@ -54,9 +54,7 @@ impl AzimuthCommands {
 /// Per-thruster data the extraction needs, fixed size.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Extract {
-    /// Thrust coefficient K (N/(rev/s)²).
-    pub k: f64,
-    /// `1/K`, so extraction multiplies.
+    /// `1/K` (thrust coefficient K in N/(rev/s)²), so extraction multiplies.
     pub inv_k: f64,
     /// `Some(angle)` for a fixed-direction thruster.
     pub fixed: Option<f64>,
@@ -104,9 +102,9 @@ pub(crate) fn check_weights(weights: &[f64], len: usize) -> Result<(), Allocatio
 }
 
 pub(crate) fn extract_data(layout: &ThrusterLayout) -> [Extract; MAX_THRUSTERS] {
-    let mut e = [Extract { k: 1.0, inv_k: 1.0, fixed: None }; MAX_THRUSTERS];
+    let mut e = [Extract { inv_k: 1.0, fixed: None }; MAX_THRUSTERS];
     for (slot, t) in e.iter_mut().zip(layout.thrusters()) {
-        *slot = Extract { k: t.k(), inv_k: 1.0 / t.k(), fixed: t.kind().fixed_angle() };
+        *slot = Extract { inv_k: 1.0 / t.k(), fixed: t.kind().fixed_angle() };
     }
     e
 }

@@ -2,9 +2,10 @@
 //!
 //! The mathematical floor of Keel: rotation matrices and the 6-DOF kinematic
 //! transformation, skew-symmetric matrices, angle wrapping, fixed-step
-//! integrators, the discretization of continuous linear models, and the matrix
+//! integrators, the discretization of continuous linear models, the matrix
 //! checks (finite, symmetric, positive definite) every other crate validates its
-//! inputs with.
+//! inputs with, and `trig`: `sin_cos` and `atan2` for hot loops, within a few
+//! ulp of libm.
 //!
 //! Conventions used throughout Keel:
 //! - SI units: metres, seconds, radians, newtons, kilograms.

@@ -6,7 +6,7 @@
 //! Why they exist: one closed-loop DP step evaluates R(Θ) of the rig, R(ψ) in
 //! the controller, the direction of each azimuth and one `atan2` per azimuth
 //! to extract its angle. Measured with callgrind, glibc's `sincos` costs
-//! 100–180 instructions and its `atan2` about 130; these cost 35–60. Both are
+//! 100–180 instructions and its `atan2` about 130; these cost 45–65. Both are
 //! branch-light, allocation-free and `#[inline]`.
 
 use std::f64::consts::{FRAC_PI_2, PI};
