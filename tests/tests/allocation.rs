@@ -30,6 +30,13 @@ proptest! {
         for &(n, _) in cmd.as_slice() {
             prop_assert!(n >= 0.0);
         }
+        // Each command's Direction is its angle, with unit vector F/|F| and
+        // (cos α, sin α) to rounding.
+        for ((&(_, alpha), d), f) in cmd.as_slice().iter().zip(cmd.directions()).zip(cmd.forces()) {
+            prop_assert_eq!(d.angle(), alpha);
+            prop_assert!((d.unit() - f / f.norm()).amax() <= 2e-16, "{} vs {}", d.unit(), f / f.norm());
+            prop_assert!((d.unit().x - alpha.cos()).abs() <= 1e-15 && (d.unit().y - alpha.sin()).abs() <= 1e-15);
+        }
     }
 }
 

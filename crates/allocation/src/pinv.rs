@@ -4,17 +4,21 @@
 use crate::config::{Column, ThrustConfig, rank_of};
 use crate::error::check_demand;
 use crate::{AllocationError, MAX_THRUSTERS};
+use keel_math::angle::Direction;
 use keel_math::trig::atan2;
 use keel_models::thruster::ThrusterLayout;
 use nalgebra::{DMatrix, Matrix2x3, Vector2, Vector3};
 
 /// Commands for every thruster of a layout, in layout order, in fixed-size
-/// storage (no heap). `commands[i] = (n_i, α_i)` in rev/s and rad; `forces[i]`
-/// the horizontal force `(F_x, F_y)` (N) the allocation asked of thruster `i`.
+/// storage (no heap). `commands[i] = (n_i, α_i)` in rev/s and rad;
+/// `directions[i]` the angle `α_i` with its unit vector (for an azimuth, the
+/// direction of its force); `forces[i]` the horizontal force `(F_x, F_y)` (N)
+/// the allocation asked of thruster `i`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AzimuthCommands {
     len: usize,
     commands: [(f64, f64); MAX_THRUSTERS],
+    directions: [Direction; MAX_THRUSTERS],
     forces: [Vector2<f64>; MAX_THRUSTERS],
 }
 
@@ -22,12 +26,24 @@ impl AzimuthCommands {
     /// Commands for `len` thrusters, all `(0, 0)`: a buffer for
     /// [`PseudoInverse::allocate_into`].
     pub fn zeros(len: usize) -> Self {
-        Self { len, commands: [(0.0, 0.0); MAX_THRUSTERS], forces: [Vector2::zeros(); MAX_THRUSTERS] }
+        Self {
+            len,
+            commands: [(0.0, 0.0); MAX_THRUSTERS],
+            directions: [Direction::default(); MAX_THRUSTERS],
+            forces: [Vector2::zeros(); MAX_THRUSTERS],
+        }
     }
 
     /// `(n_i, α_i)` per thruster, ready for `ThrusterLayout::generalized_force`.
     pub fn as_slice(&self) -> &[(f64, f64)] {
         &self.commands[..self.len]
+    }
+
+    /// The command angle `α_i` per thruster as a [`Direction`], for
+    /// `ThrusterActuator::step_toward`: its angle is `as_slice()[i].1` and its
+    /// unit vector, for an azimuth with a non-zero force, is `F_i/|F_i|`.
+    pub fn directions(&self) -> &[Direction] {
+        &self.directions[..self.len]
     }
 
     /// The horizontal force `(F_x, F_y)` (N) per thruster.
@@ -45,8 +61,9 @@ impl AzimuthCommands {
         self.len == 0
     }
 
-    pub(crate) fn set(&mut self, i: usize, cmd: (f64, f64), force: Vector2<f64>) {
-        self.commands[i] = cmd;
+    pub(crate) fn set(&mut self, i: usize, (n, dir): (f64, Direction), force: Vector2<f64>) {
+        self.commands[i] = (n, dir.angle());
+        self.directions[i] = dir;
         self.forces[i] = force;
     }
 }
@@ -56,20 +73,28 @@ impl AzimuthCommands {
 pub(crate) struct Extract {
     /// `1/K` (thrust coefficient K in N/(rev/s)²), so extraction multiplies.
     pub inv_k: f64,
-    /// `Some(angle)` for a fixed-direction thruster.
-    pub fixed: Option<f64>,
+    /// `Some(direction)` for a fixed-direction thruster.
+    pub fixed: Option<Direction>,
 }
 
 impl Extract {
     /// `(n, α)` from the force `(F_x, F_y)`: `n = √(|F|/K)`, `α = atan2(F_y, F_x)`
-    /// (keel-math's table-reduced `atan2`, within a few ulp of libm's)
-    /// for an azimuth (always `n ≥ 0`, every quadrant); `n = sign(f)√(|f|/K)` at
-    /// the fixed angle for a fixed thruster whose signed thrust is `f = F_x`.
+    /// (keel-math's table-reduced `atan2`, within a few ulp of libm's, wrapped
+    /// to `[-π, π)`) for an azimuth (always `n ≥ 0`, every quadrant), with `α`
+    /// as a [`Direction`] whose unit vector is `F/|F|`; `n = sign(f)√(|f|/K)`
+    /// at the fixed angle for a fixed thruster whose signed thrust is `f = F_x`.
     #[inline]
-    pub fn command(&self, f: Vector2<f64>) -> (f64, f64) {
+    pub fn command(&self, f: Vector2<f64>) -> (f64, Direction) {
         match self.fixed {
-            None => (((f.x * f.x + f.y * f.y).sqrt() * self.inv_k).sqrt(), atan2(f.y, f.x)),
-            Some(a) => (f.x.signum() * (f.x.abs() * self.inv_k).sqrt(), a),
+            None => match Direction::polar(f.x, f.y) {
+                Some((norm, dir)) => ((norm * self.inv_k).sqrt(), dir),
+                // No force (or one too large to measure): the angle of atan2's
+                // conventions for signed zeros, and √(|F|/K) as it comes.
+                None => {
+                    ((f.x.hypot(f.y) * self.inv_k).sqrt(), Direction::from_angle(atan2(f.y, f.x)).unwrap_or_default())
+                }
+            },
+            Some(dir) => (f.x.signum() * (f.x.abs() * self.inv_k).sqrt(), dir),
         }
     }
 }
@@ -104,7 +129,10 @@ pub(crate) fn check_weights(weights: &[f64], len: usize) -> Result<(), Allocatio
 pub(crate) fn extract_data(layout: &ThrusterLayout) -> [Extract; MAX_THRUSTERS] {
     let mut e = [Extract { inv_k: 1.0, fixed: None }; MAX_THRUSTERS];
     for (slot, t) in e.iter_mut().zip(layout.thrusters()) {
-        *slot = Extract { inv_k: 1.0 / t.k(), fixed: t.kind().fixed_angle() };
+        *slot = Extract {
+            inv_k: 1.0 / t.k(),
+            fixed: t.kind().fixed_angle().map(|a| Direction::from_angle(a).unwrap_or_default()),
+        };
     }
     e
 }

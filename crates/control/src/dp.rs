@@ -246,11 +246,18 @@ impl DpPid {
         let e = error_ned(eta, eta_d);
         let pd = -(self.gains.kp * rt(&e)) - self.gains.kd * (nu - rt(eta_d_dot));
         let z_new = self.z + e * self.h;
-        let (old, new) = if self.has_integral {
-            (pd - self.gains.ki * rt(&self.z), pd - self.gains.ki * rt(&z_new))
-        } else {
-            (pd, pd)
-        };
+        if !self.has_integral {
+            // A PD: the integrator does not act on τ, so the anti-windup test
+            // compares τ with itself and always keeps the step.
+            if !(pd.sum() + z_new.sum()).is_finite() {
+                ensure_no_overflow3("tau", &pd)?;
+                ensure_no_overflow3("integral", &z_new)?;
+            }
+            self.z = z_new;
+            return Ok(saturate(&pd, &self.tau_max));
+        }
+        let old = pd - self.gains.ki * rt(&self.z);
+        let new = pd - self.gains.ki * rt(&z_new);
         // One test on the hot path; the entry is named only when something overflowed.
         // A NaN or ±∞ entry always makes the sum non-finite; a sum that merely
         // overflows sends finite vectors through the exact checks, which pass.
@@ -262,7 +269,7 @@ impl DpPid {
         if excess(&new, &self.tau_max, &self.inv_tau_max) <= excess(&old, &self.tau_max, &self.inv_tau_max) {
             self.z = z_new;
         }
-        Ok(Vector3::new(sat(old[0], self.tau_max[0]), sat(old[1], self.tau_max[1]), sat(old[2], self.tau_max[2])))
+        Ok(saturate(&old, &self.tau_max))
     }
 
     /// The integrator state `∫η̃ dt` (NED; m·s, m·s, rad·s).
@@ -284,6 +291,11 @@ impl DpPid {
     pub fn h(&self) -> f64 {
         self.h
     }
+}
+
+/// `tau` clipped to `[-max, max]` per channel.
+fn saturate(tau: &Vector3<f64>, max: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(sat(tau[0], max[0]), sat(tau[1], max[1]), sat(tau[2], max[2]))
 }
 
 /// How far `tau` lies outside `[-max, max]`, each channel scaled by its limit
@@ -359,6 +371,32 @@ mod tests {
             let g = DpGains::pole_placement(&m, &d, w, zz).unwrap();
             let p = poles_at(|e, n, ed| g.tau(e, n, ed), psi0);
             prop_assert!(pole_mismatch(&designed(w, zz), &p) < 1e-6, "{p:?}");
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// With Ki = 0 the PD shortcut gives bit for bit the command and the
+        /// integrator of the general anti-windup path, saturated or not.
+        #[test]
+        fn pd_shortcut_matches_the_general_path(
+            z in proptest::collection::vec(-3.0f64..3.0, 12),
+            limit in 1e4f64..1e7,
+        ) {
+            let (m, d) = rig();
+            let g = DpGains::pole_placement(&m, &d, [0.05, 0.06, 0.04], [0.9, 1.0, 1.1]).unwrap();
+            let mut fast = DpPid::new(g, [limit, 2.0 * limit, 50.0 * limit], 0.1).unwrap();
+            let mut general = fast;
+            general.has_integral = true;
+            let v = |k: usize, s: f64| Vector3::new(z[k] * s, z[k + 1] * s, z[k + 2]);
+            for step in 0..3 {
+                let s = 10.0 * f64::from(step + 1);
+                let (eta, nu, ed, edd) = (v(0, s), v(3, 1.0), v(6, s), v(9, 0.1));
+                let a = fast.update(&eta, &nu, &ed, &edd).unwrap();
+                let b = general.update(&eta, &nu, &ed, &edd).unwrap();
+                prop_assert_eq!(a, b);
+                prop_assert_eq!(fast.integral(), general.integral());
+            }
         }
     }
 

@@ -1,5 +1,7 @@
 //! Angle wrapping and saturation.
 
+use crate::trig::{atan2, sin_cos};
+use nalgebra::Vector2;
 use std::f64::consts::PI;
 
 /// Smallest signed angle: maps any angle `x` (rad) to the equivalent angle in
@@ -42,6 +44,94 @@ pub fn sat(x: f64, limit: f64) -> f64 {
     }
 }
 
+/// A planar direction: an angle `α` (rad, in `[-π, π)`) together with its
+/// unit vector `(cos α, sin α)`, the two kept consistent by construction.
+///
+/// Made either from an angle (one `sin_cos`) or from a non-zero vector `(x, y)`
+/// (one `atan2` and a normalization, no `sin_cos`): an allocator that has a
+/// force vector hands its direction to a thruster model this way, and the
+/// thruster need not evaluate `cos α, sin α` again. Either way the unit vector
+/// is within a few ulp of `(cos α, sin α)` (tested).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Direction {
+    angle: f64,
+    /// A vector along the direction, and its length (> 0): the unit vector is
+    /// their quotient, formed only when asked for.
+    along: Vector2<f64>,
+    length: f64,
+}
+
+impl Direction {
+    /// The direction of angle `alpha` (rad, any finite value; stored wrapped by
+    /// [`ssa`]). `None` for NaN or ±∞.
+    #[inline]
+    pub fn from_angle(alpha: f64) -> Option<Self> {
+        if !alpha.is_finite() {
+            return None;
+        }
+        let angle = ssa(alpha);
+        let (s, c) = sin_cos(angle);
+        Some(Self { angle, along: Vector2::new(c, s), length: 1.0 })
+    }
+
+    /// The polar form of the vector `(x, y)`: its length `r = ‖(x, y)‖` and
+    /// its direction, `α = atan2(y, x)` (wrapped to `[-π, π)`) with unit
+    /// vector `(x, y)/r`. `None` for the zero vector, a non-finite component
+    /// and a length beyond `f64::MAX`. Lengths from the smallest subnormal to
+    /// `f64::MAX` are exact to rounding (`hypot` takes over where `x² + y²`
+    /// would under- or overflow).
+    #[inline]
+    pub fn polar(x: f64, y: f64) -> Option<(f64, Self)> {
+        let s = x * x + y * y;
+        if !(f64::MIN_POSITIVE..f64::INFINITY).contains(&s) {
+            return Self::polar_scaled(x, y);
+        }
+        let r = s.sqrt();
+        Some((r, Self::of_normalized(x, y, r)))
+    }
+
+    /// [`polar`](Self::polar) where `x² + y²` under- or overflows (or is
+    /// zero or NaN): the length by `hypot`.
+    #[cold]
+    #[inline(never)]
+    fn polar_scaled(x: f64, y: f64) -> Option<(f64, Self)> {
+        let r = x.hypot(y);
+        if !(r > 0.0 && r.is_finite()) {
+            return None;
+        }
+        Some((r, Self::of_normalized(x, y, r)))
+    }
+
+    /// The direction of `(x, y)` of known length `r > 0`; normalized lazily.
+    #[inline]
+    fn of_normalized(x: f64, y: f64, r: f64) -> Self {
+        let a = atan2(y, x);
+        // atan2 gives [-π, π]; only +π (y = +0, x < 0) needs wrapping.
+        let angle = if a >= PI { -PI } else { a };
+        Self { angle, along: Vector2::new(x, y), length: r }
+    }
+
+    /// The angle `α` (rad, in `[-π, π)`).
+    #[inline]
+    pub fn angle(&self) -> f64 {
+        self.angle
+    }
+
+    /// The unit vector `(cos α, sin α)` (for a direction made from a vector,
+    /// the vector divided by its length, here).
+    #[inline]
+    pub fn unit(&self) -> Vector2<f64> {
+        self.along / self.length
+    }
+}
+
+/// Angle 0, unit vector `(1, 0)`: the body x axis.
+impl Default for Direction {
+    fn default() -> Self {
+        Self { angle: 0.0, along: Vector2::new(1.0, 0.0), length: 1.0 }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -81,5 +171,56 @@ mod tests {
         assert!((ssa(-PI) + PI).abs() < 1e-15);
         assert!((ssa(0.1 + 2.0 * PI) - 0.1).abs() < 1e-12);
         assert!(ssa(f64::NAN).is_nan());
+    }
+
+    /// Angle difference wrapped, in units of f64::EPSILON.
+    fn angle_ulps(a: f64, b: f64) -> f64 {
+        ssa(a - b).abs() / f64::EPSILON
+    }
+
+    proptest! {
+        /// The polar form recovers the length and the angle a vector was made
+        /// from, and its unit vector is (cos α, sin α) of its own angle (libm)
+        /// to a few ulp, at every magnitude.
+        #[test]
+        fn polar_recovers_length_and_angle(a in -PI..PI, exp in -1000i32..1000) {
+            let r = 2f64.powi(exp) * 1.37;
+            let (x, y) = (r * a.cos(), r * a.sin());
+            let (len, d) = Direction::polar(x, y).unwrap();
+            prop_assert!((len - r).abs() <= 4.0 * f64::EPSILON * r, "{len} vs {r}");
+            prop_assert!(angle_ulps(d.angle(), y.atan2(x)) <= 4.0, "{} vs {}", d.angle(), y.atan2(x));
+            prop_assert!((-PI..PI).contains(&d.angle()));
+            let u = d.unit();
+            prop_assert!((u.x - d.angle().cos()).abs() <= 4.0 * f64::EPSILON, "{u} at {}", d.angle());
+            prop_assert!((u.y - d.angle().sin()).abs() <= 4.0 * f64::EPSILON, "{u} at {}", d.angle());
+        }
+
+        /// An angle's direction is libm's (cos, sin) to a few ulp, wrapped.
+        #[test]
+        fn from_angle_is_cos_sin(a in -50.0f64..50.0) {
+            let d = Direction::from_angle(a).unwrap();
+            prop_assert_eq!(d.angle(), ssa(a));
+            prop_assert!((d.unit().x - a.cos()).abs() <= 1e-14 && (d.unit().y - a.sin()).abs() <= 1e-14);
+        }
+    }
+
+    #[test]
+    fn direction_edges() {
+        assert_eq!(Direction::polar(0.0, 0.0), None);
+        assert_eq!(Direction::polar(-0.0, 0.0), None);
+        assert_eq!(Direction::polar(f64::NAN, 1.0), None);
+        assert_eq!(Direction::polar(1.0, f64::INFINITY), None);
+        assert_eq!(Direction::polar(f64::MAX, f64::MAX), None, "the length overflows");
+        assert_eq!(Direction::from_angle(f64::NAN), None);
+        assert_eq!(Direction::from_angle(f64::NEG_INFINITY), None);
+        // Straight astern is −π, not π, with the unit vector (−1, 0).
+        let (r, d) = Direction::polar(-2.0, 0.0).unwrap();
+        assert_eq!((r, d.angle(), d.unit()), (2.0, -PI, Vector2::new(-1.0, 0.0)));
+        // The extremes normalize without under- or overflow.
+        for (x, y) in [(5e-324, 0.0), (f64::MAX / 2.0, f64::MAX / 2.0), (3e-320, -4e-320), (-1e300, 1e300)] {
+            let (r, d) = Direction::polar(x, y).unwrap();
+            assert!(r.is_finite() && r > 0.0, "{x}, {y}: {r}");
+            assert!((d.unit().norm() - 1.0).abs() < 1e-15, "{x}, {y}: {}", d.unit());
+        }
     }
 }

@@ -5,6 +5,7 @@
 //! (the runner in keel-sim does it once per run).
 
 use nalgebra::SVector;
+use std::convert::Infallible;
 
 /// Which fixed-step method to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -18,73 +19,101 @@ pub enum Method {
 
 /// One forward-Euler step: `x(t+h) ≈ x + h f(t, x)`. Local error O(h²),
 /// global error O(h).
+#[inline]
 pub fn euler_step<const N: usize>(
     mut f: impl FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
     t: f64,
     x: &SVector<f64, N>,
     h: f64,
 ) -> SVector<f64, N> {
-    x + f(t, x) * h
+    infallible(try_euler_step(|t, s| Ok(f(t, s)), t, x, h))
 }
 
 /// One classical fourth-order Runge–Kutta step:
 /// `x(t+h) ≈ x + h/6 (k₁ + 2k₂ + 2k₃ + k₄)`. Local error O(h⁵), global O(h⁴).
+#[inline]
 pub fn rk4_step<const N: usize>(
     mut f: impl FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
     t: f64,
     x: &SVector<f64, N>,
     h: f64,
 ) -> SVector<f64, N> {
-    let k1 = f(t, x);
-    let k2 = f(t + 0.5 * h, &(x + k1 * (0.5 * h)));
-    let k3 = f(t + 0.5 * h, &(x + k2 * (0.5 * h)));
-    let k4 = f(t + h, &(x + k3 * h));
-    x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
+    infallible(try_rk4_step(|t, s| Ok(f(t, s)), t, x, h))
 }
 
 /// One step of the chosen [`Method`].
+#[inline]
 pub fn step<const N: usize>(
     method: Method,
-    f: impl FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    mut f: impl FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
     t: f64,
     x: &SVector<f64, N>,
     h: f64,
 ) -> SVector<f64, N> {
-    match method {
-        Method::Euler => euler_step(f, t, x, h),
-        Method::Rk4 => rk4_step(f, t, x, h),
-    }
+    infallible(try_step(method, |t, s| Ok(f(t, s)), t, x, h))
 }
 
 /// One step of the chosen [`Method`] for a fallible derivative
 /// `f(t, &x) -> Result<ẋ, E>` (e.g. a model that refuses a non-finite state
-/// or gimbal lock). The first error of the step's evaluations is returned and
-/// no new state is produced.
+/// or gimbal lock). The step stops at the first error of its evaluations,
+/// which is returned; no new state is produced.
 ///
 /// # Errors
 /// The first error `f` returned during the step.
+#[inline]
 pub fn try_step<const N: usize, E>(
     method: Method,
+    f: impl FnMut(f64, &SVector<f64, N>) -> Result<SVector<f64, N>, E>,
+    t: f64,
+    x: &SVector<f64, N>,
+    h: f64,
+) -> Result<SVector<f64, N>, E> {
+    match method {
+        Method::Euler => try_euler_step(f, t, x, h),
+        Method::Rk4 => try_rk4_step(f, t, x, h),
+    }
+}
+
+/// [`euler_step`] for a fallible derivative.
+///
+/// # Errors
+/// The error of `f`.
+#[inline]
+pub fn try_euler_step<const N: usize, E>(
     mut f: impl FnMut(f64, &SVector<f64, N>) -> Result<SVector<f64, N>, E>,
     t: f64,
     x: &SVector<f64, N>,
     h: f64,
 ) -> Result<SVector<f64, N>, E> {
-    let mut err = None;
-    let next = step(
-        method,
-        |t, s| match f(t, s) {
-            Ok(d) => d,
-            Err(e) => {
-                err.get_or_insert(e);
-                SVector::zeros()
-            }
-        },
-        t,
-        x,
-        h,
-    );
-    err.map_or(Ok(next), Err)
+    Ok(x + f(t, x)? * h)
+}
+
+/// [`rk4_step`] for a fallible derivative; the later stages are not
+/// evaluated after an error.
+///
+/// # Errors
+/// The first error of `f`.
+#[inline]
+pub fn try_rk4_step<const N: usize, E>(
+    mut f: impl FnMut(f64, &SVector<f64, N>) -> Result<SVector<f64, N>, E>,
+    t: f64,
+    x: &SVector<f64, N>,
+    h: f64,
+) -> Result<SVector<f64, N>, E> {
+    let k1 = f(t, x)?;
+    let k2 = f(t + 0.5 * h, &(x + k1 * (0.5 * h)))?;
+    let k3 = f(t + 0.5 * h, &(x + k2 * (0.5 * h)))?;
+    let k4 = f(t + h, &(x + k3 * h))?;
+    Ok(x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0))
+}
+
+/// The value of a result that cannot be an error.
+#[inline]
+fn infallible<T>(r: Result<T, Infallible>) -> T {
+    match r {
+        Ok(v) => v,
+        Err(never) => match never {},
+    }
 }
 
 #[cfg(test)]
@@ -117,11 +146,12 @@ mod tests {
     }
 
     #[test]
-    fn try_step_matches_step_and_reports_the_first_error() {
+    fn try_step_reports_the_first_error_and_stops() {
         let f = |_t: f64, s: &Vector2<f64>| Vector2::new(s[1], -s[0]);
         let x = Vector2::new(1.0, 0.5);
-        let ok: Result<_, ()> = try_step(Method::Rk4, |t, s| Ok(f(t, s)), 0.0, &x, 0.1);
-        assert_eq!(ok, Ok(step(Method::Rk4, f, 0.0, &x, 0.1)));
+        // Euler by hand: x + h f(x).
+        let ok: Result<_, ()> = try_step(Method::Euler, |t, s| Ok(f(t, s)), 0.0, &x, 0.1);
+        assert!((ok.unwrap() - Vector2::new(1.05, 0.4)).amax() < 1e-15);
         // Fails on the third evaluation (k₃): that error comes back, not a state.
         let mut calls = 0;
         let bad = try_step(
@@ -135,6 +165,7 @@ mod tests {
             0.1,
         );
         assert_eq!(bad, Err(3));
+        assert_eq!(calls, 3, "k4 must not be evaluated after k3 failed");
     }
 
     #[test]

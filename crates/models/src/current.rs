@@ -7,7 +7,7 @@
 //! damping acts on the relative velocity `ν_r = ν − [v_cᵇ; 0]` (eq. (38)).
 
 use crate::error::ModelError;
-use keel_math::{rotation::rzyx, skew::skew};
+use keel_math::rotation::rzyx;
 use nalgebra::{Vector3, Vector6};
 
 /// The current seen in body axes, `v_cᵇ = R(φ, θ, ψ)ᵀ v_cⁿ` (m/s), for the
@@ -19,13 +19,16 @@ pub fn body_current(eta: &Vector6<f64>, current_n: &Vector3<f64>) -> Vector3<f64
 /// The body-frame rate of the current, `v̇_cᵇ = −S(ω) v_cᵇ = −ω × v_cᵇ`
 /// (m/s²), with `ω = [p, q, r]` (rad/s) the body angular velocity: eq. (40).
 /// Property: it equals `d/dt (R(Θ(t))ᵀ v_cⁿ)` along any rotation with body
-/// rate ω.
+/// rate ω. Evaluated as the cross product `v_cᵇ × ω` (six products), which
+/// is `−S(ω) v_cᵇ` without forming `S(ω)`.
+#[inline]
 pub fn body_current_rate(omega: &Vector3<f64>, current_b: &Vector3<f64>) -> Vector3<f64> {
-    -skew(omega) * current_b
+    current_b.cross(omega)
 }
 
 /// The relative velocity `ν_r = [vᵇ − v_cᵇ; ω]` of eq. (38): the current is
 /// irrotational, so only the linear part changes. Units m/s and rad/s.
+#[inline]
 pub fn relative_velocity(nu: &Vector6<f64>, current_b: &Vector3<f64>) -> Vector6<f64> {
     let mut nu_r = *nu;
     nu_r[0] -= current_b[0];
@@ -147,6 +150,9 @@ mod tests {
             let eta = Vector6::new(0.0, 0.0, 0.0, phi, theta, psi);
             let nu = Vector6::new(0.0, 0.0, 0.0, p, q, r);
             assert_relative_eq!(c.body_rate(&eta, &nu), fd, epsilon = 1e-8);
+            // The cross-product form is eq. (40)'s −S(ω) v_cᵇ.
+            let vb = c.body(&eta);
+            assert_relative_eq!(body_current_rate(&w, &vb), -keel_math::skew::skew(&w) * vb, epsilon = 1e-15);
             // The wrong sign is a different vector whenever ω × v_cᵇ is not tiny.
             if (w.cross(&c.body(&eta))).norm() > 1e-3 {
                 prop_assert!((-c.body_rate(&eta, &nu) - fd).norm() > 1e-4);

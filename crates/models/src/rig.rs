@@ -113,13 +113,19 @@ fn decoupled(a: &Matrix6<f64>) -> bool {
     true
 }
 
-/// The 9 columns (the group's three DOFs in each of the three blocks) of the
-/// group's three rows.
-fn group_columns(blocks: &[Matrix6<f64>; 3], dofs: [usize; 3]) -> [Vector3<f64>; 9] {
-    let mut cols = [Vector3::zeros(); 9];
+/// The split columns: for block `b` (τ, ν_r, η) and group position `k`, the
+/// six rows in DOF order, where the longitudinal rows (0, 2, 4) hold the
+/// coefficient of DOF `2k` and the lateral rows (1, 3, 5) that of DOF `2k + 1`.
+/// Stored as three (longitudinal, lateral) row pairs, so a product reads the
+/// input pair `(v[2k], v[2k + 1])` in one load and updates both groups with
+/// two-lane arithmetic.
+fn pair_columns(blocks: &[Matrix6<f64>; 3]) -> [[[f64; 2]; 3]; 9] {
+    let mut cols = [[[0.0; 2]; 3]; 9];
     for (b, block) in blocks.iter().enumerate() {
-        for (k, &j) in dofs.iter().enumerate() {
-            cols[3 * b + k] = Vector3::new(block[(dofs[0], j)], block[(dofs[1], j)], block[(dofs[2], j)]);
+        for k in 0..3 {
+            for m in 0..3 {
+                cols[3 * b + k][m] = [block[(LONGITUDINAL[m], LONGITUDINAL[k])], block[(LATERAL[m], LATERAL[k])]];
+            }
         }
     }
     cols
@@ -131,16 +137,17 @@ fn group_columns(blocks: &[Matrix6<f64>; 3], dofs: [usize; 3]) -> [Vector3<f64>;
 enum Response {
     /// Any rig: the 18 columns.
     Dense([Vector6<f64>; 18]),
-    /// A port–starboard symmetric rig: per group, the 9 columns (its three
-    /// DOFs of τ, ν_r, η) of its three rows — 54 products instead of 108.
-    Split { long: [Vector3<f64>; 9], lat: [Vector3<f64>; 9] },
+    /// A port–starboard symmetric rig: the longitudinal (surge, heave, pitch)
+    /// and lateral (sway, roll, yaw) groups side by side, see [`pair_columns`]
+    /// — 54 products instead of 108.
+    Split([[[f64; 2]; 3]; 9]),
 }
 
 impl Response {
     fn new(m: &Matrix6<f64>, m_inv: &Matrix6<f64>, d: &Matrix6<f64>, g: &Matrix6<f64>) -> Self {
         let blocks = [*m_inv, -(m_inv * d), -(m_inv * g)];
         if decoupled(m) && decoupled(d) && decoupled(g) {
-            Response::Split { long: group_columns(&blocks, LONGITUDINAL), lat: group_columns(&blocks, LATERAL) }
+            Response::Split(pair_columns(&blocks))
         } else {
             let mut cols = [Vector6::zeros(); 18];
             for (b, block) in blocks.iter().enumerate() {
@@ -163,14 +170,19 @@ impl Response {
                 }
                 acc
             }
-            Response::Split { long, lat } => {
-                let (mut l, mut t) = (Vector3::zeros(), Vector3::zeros());
+            Response::Split(cols) => {
+                let mut acc = [[0.0; 2]; 3];
                 for k in 0..3 {
-                    let (i, j) = (LONGITUDINAL[k], LATERAL[k]);
-                    l += long[k] * tau[i] + long[3 + k] * nu_r[i] + long[6 + k] * eta[i];
-                    t += lat[k] * tau[j] + lat[3 + k] * nu_r[j] + lat[6 + k] * eta[j];
+                    let pair = |v: &Vector6<f64>| [v[2 * k], v[2 * k + 1]];
+                    let (t, n, e) = (pair(tau), pair(nu_r), pair(eta));
+                    let (ct, cn, ce) = (&cols[k], &cols[3 + k], &cols[6 + k]);
+                    for m in 0..3 {
+                        for g in 0..2 {
+                            acc[m][g] += ct[m][g] * t[g] + cn[m][g] * n[g] + ce[m][g] * e[g];
+                        }
+                    }
                 }
-                Vector6::new(l[0], t[0], l[1], t[1], l[2], t[2])
+                Vector6::new(acc[0][0], acc[0][1], acc[1][0], acc[1][1], acc[2][0], acc[2][1])
             }
         }
     }
@@ -380,6 +392,7 @@ impl Rig {
     /// [`ModelError::Math`] (gimbal lock) when `|θ|` is within
     /// `GIMBAL_MARGIN` of 90°; [`ModelError::NonFinite`] naming the first
     /// non-finite input (`eta(i)`, `nu(i)`, `tau(i)`, `current_n(i)`).
+    #[inline]
     pub fn derivative(
         &self,
         eta: &Vector6<f64>,
@@ -439,6 +452,7 @@ impl Rig {
     ///
     /// # Errors
     /// As [`Rig::derivative`].
+    #[inline]
     pub fn state_derivative(
         &self,
         x: &SVector<f64, 12>,
@@ -486,7 +500,7 @@ mod response_tests {
         #[test]
         fn split_and_dense_products_agree(z in proptest::collection::vec(-10.0f64..10.0, 18), coupling in 1e3f64..1e5) {
             let rig = Rig::builtin("exam2018").unwrap();
-            let split = matches!(rig.response, Response::Split { .. });
+            let split = matches!(rig.response, Response::Split(_));
             prop_assert!(split);
             let tau = Vector6::from_column_slice(&z[0..6]) * 1e6;
             let nu_r = Vector6::from_column_slice(&z[6..12]);

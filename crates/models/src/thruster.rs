@@ -7,6 +7,7 @@
 //! z down, origin CO), forces in newtons, moments in newton-metres,
 //! revolutions `n` in rev/s, angles in radians. `K` is in N/(rev/s)² = N·s².
 
+use keel_math::angle::Direction;
 use keel_math::trig::sin_cos;
 use keel_math::{sat, ssa};
 use nalgebra::{Matrix6x2, Vector2, Vector3, Vector6};
@@ -365,10 +366,38 @@ impl ThrusterActuator {
     }
 
     /// Advances the state by `dt` seconds towards the command `(n_c, α_c)` and
-    /// returns the new `(n, α)`. Refuses a non-finite command or a
-    /// non-positive `dt`, leaving the state unchanged.
+    /// returns the new `(n, α)`. An azimuth that can reach `α_c` within this
+    /// step's turn `alpha_rate_max · dt` lands on it exactly (wrapped to
+    /// `[-π, π)`); otherwise it turns by that much the short way round.
+    /// Refuses a non-finite command or a non-positive `dt`, leaving the state
+    /// unchanged.
     #[inline]
     pub fn step(&mut self, n_cmd: f64, alpha_cmd: f64, dt: f64) -> Result<(f64, f64), ThrusterError> {
+        self.advance(n_cmd, alpha_cmd, dt, |wrapped| {
+            let (s, c) = sin_cos(wrapped);
+            Vector2::new(c, s)
+        })
+    }
+
+    /// [`step`](Self::step) towards a command angle given as a [`Direction`],
+    /// e.g. an allocator's force direction: when the azimuth reaches it, the
+    /// direction's unit vector is taken as is, so no `cos α, sin α` is
+    /// evaluated. Same errors as `step` (a `Direction` is always finite).
+    #[inline]
+    pub fn step_toward(&mut self, n_cmd: f64, alpha_cmd: &Direction, dt: f64) -> Result<(f64, f64), ThrusterError> {
+        self.advance(n_cmd, alpha_cmd.angle(), dt, |_| alpha_cmd.unit())
+    }
+
+    /// The shared step; `unit_of_cmd(α_c)` gives `(cos α_c, sin α_c)` of the
+    /// wrapped command.
+    #[inline]
+    fn advance(
+        &mut self,
+        n_cmd: f64,
+        alpha_cmd: f64,
+        dt: f64,
+        unit_of_cmd: impl FnOnce(f64) -> Vector2<f64>,
+    ) -> Result<(f64, f64), ThrusterError> {
         // One test on the hot path (a NaN or ±∞ makes the sum non-finite), the
         // named checks only when it fails.
         if !((n_cmd + alpha_cmd + dt).is_finite() && dt > 0.0) {
@@ -391,9 +420,15 @@ impl ThrusterActuator {
         self.n += sat(wanted - self.n, dn_max);
         if self.fixed_angle.is_none() {
             let da_max = self.limits.alpha_rate_max * dt;
-            let turn = sat(ssa(alpha_cmd - self.alpha), da_max);
-            if turn != 0.0 {
-                self.alpha = ssa(self.alpha + turn);
+            let alpha_cmd = ssa(alpha_cmd);
+            let turn = ssa(alpha_cmd - self.alpha);
+            if turn.abs() <= da_max {
+                if alpha_cmd != self.alpha {
+                    self.alpha = alpha_cmd;
+                    self.dir = unit_of_cmd(alpha_cmd);
+                }
+            } else {
+                self.alpha = ssa(self.alpha + da_max.copysign(turn));
                 let (s, c) = sin_cos(self.alpha);
                 self.dir = Vector2::new(c, s);
             }
@@ -479,6 +514,40 @@ mod tests {
         assert_relative_eq!(a.alpha(), -3.0, epsilon = 1e-9);
         assert!(a.step(1.0, 0.0, 0.0).is_err());
         assert!(ThrusterActuator::new(&l.thrusters()[0], Some(-1.0)).is_err());
+    }
+
+    proptest! {
+        /// Stepping towards a `Direction` is stepping towards its angle: the
+        /// same `(n, α)` bit for bit (the turn logic is shared), and a
+        /// direction vector equal to (cos α, sin α) to rounding. An azimuth
+        /// lands exactly on a command within one step's turn, and otherwise
+        /// turns by exactly the rate limit.
+        #[test]
+        fn step_toward_a_direction_is_step_toward_its_angle(
+            cmds in proptest::collection::vec((-2.5f64..2.5, -3.2f64..3.2, 0.001f64..0.5), 1..200),
+            rate in 0.01f64..3.0,
+        ) {
+            let lim = ThrusterLimits { alpha_rate_max: rate, ..ThrusterLimits::exam2018() };
+            let t = Thruster::new(ThrusterKind::Azimuth, Vector3::new(1.0, 2.0, 3.0), 2e5, lim).unwrap();
+            let (mut by_angle, mut by_dir) = (ThrusterActuator::new(&t, Some(2.0)).unwrap(), ThrusterActuator::new(&t, Some(2.0)).unwrap());
+            for &(n, alpha, dt) in &cmds {
+                let (_, d) = Direction::polar(alpha.cos(), alpha.sin()).unwrap();
+                let before = by_dir.alpha();
+                let a = by_angle.step(n, d.angle(), dt).unwrap();
+                let b = by_dir.step_toward(n, &d, dt).unwrap();
+                prop_assert_eq!(a, b);
+                let u = by_dir.direction();
+                prop_assert!((u.x - b.1.cos()).abs() < 1e-15 && (u.y - b.1.sin()).abs() < 1e-15);
+                prop_assert!((by_angle.direction() - u).amax() < 1e-15);
+                let wanted = ssa(d.angle() - before);
+                if wanted.abs() <= rate * dt {
+                    prop_assert_eq!(b.1, d.angle());
+                    if b.1 != before { prop_assert_eq!(u, d.unit()); }
+                } else {
+                    prop_assert!((ssa(b.1 - before).abs() - rate * dt).abs() < 1e-12);
+                }
+            }
+        }
     }
 
     proptest! {

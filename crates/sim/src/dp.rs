@@ -540,6 +540,17 @@ impl ThrusterConfig {
     }
 }
 
+/// `map` of an allocator that commands every thruster in layout order.
+const IDENTITY_MAP: [usize; MAX_THRUSTERS] = {
+    let mut m = [0; MAX_THRUSTERS];
+    let mut i = 0;
+    while i < MAX_THRUSTERS {
+        m[i] = i;
+        i += 1;
+    }
+    m
+};
+
 // The pseudo-inverse stays inline (the hot path reads it every step).
 #[allow(clippy::large_enum_variant)]
 #[derive(Debug)]
@@ -569,8 +580,8 @@ pub struct ThrusterDrive {
     actual: [(f64, f64); MAX_THRUSTERS],
     /// Force magnitude the allocator asked of each thruster (N).
     commanded: [f64; MAX_THRUSTERS],
-    /// The pseudo-inverse's output buffer, reused every sample.
-    pinv_out: AzimuthCommands,
+    /// The allocator's output buffer, reused every sample.
+    out: AzimuthCommands,
 }
 
 impl ThrusterDrive {
@@ -583,11 +594,7 @@ impl ThrusterDrive {
     pub fn new(layout: ThrusterLayout, kind: AllocatorKind, lag: Option<f64>) -> Result<Self, DpError> {
         let allocator = match kind {
             AllocatorKind::PseudoInverse => {
-                let mut map = [0; MAX_THRUSTERS];
-                for (i, m) in map.iter_mut().enumerate() {
-                    *m = i;
-                }
-                Allocator::Pinv { alloc: PseudoInverse::unweighted(&layout)?, map }
+                Allocator::Pinv { alloc: PseudoInverse::unweighted(&layout)?, map: IDENTITY_MAP }
             }
             AllocatorKind::Constrained => {
                 Allocator::Constrained(Box::new(Constrained::new(&layout, &vec![1.0; layout.len()])?))
@@ -610,7 +617,7 @@ impl ThrusterDrive {
             failed: [false; MAX_THRUSTERS],
             actual: [(0.0, 0.0); MAX_THRUSTERS],
             commanded: [0.0; MAX_THRUSTERS],
-            pinv_out: AzimuthCommands::zeros(0),
+            out: AzimuthCommands::zeros(0),
         })
     }
 
@@ -668,34 +675,37 @@ impl ThrusterDrive {
     /// [`DpError::Allocation`] for a non-finite demand or a solver failure,
     /// [`DpError::Thruster`] for a non-positive `dt`.
     pub fn apply(&mut self, tau3: &Vector3<f64>, dt: f64) -> Result<Vector6<f64>, DpError> {
-        let mut cmd = [(0.0, 0.0); MAX_THRUSTERS];
-        match &mut self.allocator {
+        // The commands land in `out`; `map[j]` is the layout index of command `j`.
+        let identity = IDENTITY_MAP;
+        let map = match &mut self.allocator {
             Allocator::Pinv { alloc, map } => {
-                let a = &mut self.pinv_out;
-                alloc.allocate_into(tau3, a)?;
-                for (j, &c) in a.as_slice().iter().enumerate() {
-                    let i = map[j];
-                    cmd[i] = c;
-                    // |F| = K n², without a second square root.
-                    self.commanded[i] = self.ks[i] * c.0 * c.0;
-                }
+                alloc.allocate_into(tau3, &mut self.out)?;
+                &*map
             }
             Allocator::Constrained(c) => {
-                let s = c.solve(tau3)?;
-                for (i, (&c, f)) in s.commands.as_slice().iter().zip(s.commands.forces()).enumerate() {
-                    cmd[i] = c;
-                    self.commanded[i] = f.norm();
-                }
+                self.out = c.solve(tau3)?.commands;
+                &identity
             }
-        }
+        };
         let mut tau6 = Vector6::zeros();
-        for (i, act) in self.actuators.iter_mut().enumerate() {
+        let out = &self.out;
+        for (j, (&(n, _), dir)) in out.as_slice().iter().zip(out.directions()).enumerate() {
+            let i = map[j];
+            if self.failed[i] {
+                continue;
+            }
+            let act = &mut self.actuators[i];
+            // |F| = K n², without a second square root.
+            self.commanded[i] = self.ks[i] * n * n;
+            // The allocator's direction: an azimuth that reaches its command
+            // takes F/|F| instead of evaluating cos α, sin α.
+            self.actual[i] = act.step_toward(n, dir, dt)?;
+            tau6 += self.force_maps[i] * act.horizontal_force();
+        }
+        for (i, act) in self.actuators.iter().enumerate() {
             if self.failed[i] {
                 self.commanded[i] = 0.0;
                 self.actual[i] = (0.0, act.alpha());
-            } else {
-                self.actual[i] = act.step(cmd[i].0, cmd[i].1, dt)?;
-                tau6 += self.force_maps[i] * act.horizontal_force();
             }
         }
         Ok(tau6)
