@@ -55,7 +55,13 @@ pub enum AllocationError {
     Thruster(#[from] ThrusterError),
 }
 
+#[inline]
 pub(crate) fn check_demand(tau: &nalgebra::Vector3<f64>) -> Result<(), AllocationError> {
+    // One test on the hot path: a NaN or ±∞ entry makes the sum non-finite (a
+    // finite sum that overflows only sends finite entries through the loop).
+    if (tau.x + tau.y + tau.z).is_finite() {
+        return Ok(());
+    }
     for (what, v) in ["tau_x", "tau_y", "tau_psi"].into_iter().zip(tau.iter()) {
         if !v.is_finite() {
             return Err(AllocationError::NonFiniteDemand { what, value: *v });

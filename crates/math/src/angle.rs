@@ -18,10 +18,14 @@ use std::f64::consts::PI;
 pub fn ssa(x: f64) -> f64 {
     // Fast path: most arguments (differences of two wrapped angles, small
     // increments) are already in range, and a comparison is far cheaper than
-    // the remainder below.
-    if (-PI..PI).contains(&x) {
-        return x;
-    }
+    // the remainder, which is kept out of line.
+    if (-PI..PI).contains(&x) { x } else { ssa_wrap(x) }
+}
+
+/// [`ssa`] of an angle outside `[-π, π)`.
+#[cold]
+#[inline(never)]
+fn ssa_wrap(x: f64) -> f64 {
     if !x.is_finite() {
         return x;
     }

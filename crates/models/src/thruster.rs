@@ -373,7 +373,7 @@ impl ThrusterActuator {
     /// unchanged.
     #[inline]
     pub fn step(&mut self, n_cmd: f64, alpha_cmd: f64, dt: f64) -> Result<(f64, f64), ThrusterError> {
-        self.advance(n_cmd, alpha_cmd, dt, |wrapped| {
+        self.advance(n_cmd, ssa(alpha_cmd), dt, |wrapped| {
             let (s, c) = sin_cos(wrapped);
             Vector2::new(c, s)
         })
@@ -388,8 +388,9 @@ impl ThrusterActuator {
         self.advance(n_cmd, alpha_cmd.angle(), dt, |_| alpha_cmd.unit())
     }
 
-    /// The shared step; `unit_of_cmd(α_c)` gives `(cos α_c, sin α_c)` of the
-    /// wrapped command.
+    /// The shared step towards the wrapped command `alpha_cmd` (in
+    /// `[-π, π)`, or non-finite, which is refused); `unit_of_cmd(α_c)` gives
+    /// `(cos α_c, sin α_c)`.
     #[inline]
     fn advance(
         &mut self,
@@ -420,7 +421,6 @@ impl ThrusterActuator {
         self.n += sat(wanted - self.n, dn_max);
         if self.fixed_angle.is_none() {
             let da_max = self.limits.alpha_rate_max * dt;
-            let alpha_cmd = ssa(alpha_cmd);
             let turn = ssa(alpha_cmd - self.alpha);
             if turn.abs() <= da_max {
                 if alpha_cmd != self.alpha {
