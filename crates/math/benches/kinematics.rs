@@ -5,9 +5,22 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use keel_math::rotation::jzyx;
-use keel_math::trig::{atan2, sin_cos};
+use keel_math::trig::{atan2, atan2_lanes, sin_cos};
 use nalgebra::Vector6;
 use std::hint::black_box;
+
+/// The four azimuths' angles in one lane-wise call; out of line, so its
+/// machine code can be read in the bench binary (`objdump -d`).
+#[inline(never)]
+fn atan2_x4_lanes(fy: &[f64; 4], fx: &[f64; 4]) -> [f64; 4] {
+    atan2_lanes(fy, fx)
+}
+
+/// The same four angles by four scalar calls.
+#[inline(never)]
+fn atan2_x4_scalar(fy: &[f64; 4], fx: &[f64; 4]) -> [f64; 4] {
+    std::array::from_fn(|i| atan2(fy[i], fx[i]))
+}
 
 fn benches(c: &mut Criterion) {
     // A rig attitude: small roll and pitch, a general heading.
@@ -24,6 +37,11 @@ fn benches(c: &mut Criterion) {
     let pts: Vec<(f64, f64)> = xs.iter().map(|&x| (3.0 * x.sin(), 3.0 * x.cos())).collect();
     c.bench_function("atan2_keel_x64", |b| b.iter(|| pts.iter().map(|&(y, x)| atan2(black_box(y), x)).sum::<f64>()));
     c.bench_function("atan2_libm_x64", |b| b.iter(|| pts.iter().map(|&(y, x)| black_box(y).atan2(x)).sum::<f64>()));
+    // Four azimuth thrusters' forces (Fy, Fx) in N, one in each quadrant.
+    let fy = [3.4e4, 5.5e4, -9.1e4, -7.7e4];
+    let fx = [1.2e5, -8.0e4, -2.0e4, 6.3e4];
+    c.bench_function("atan2_x4_lanes", |b| b.iter(|| atan2_x4_lanes(black_box(&fy), black_box(&fx))));
+    c.bench_function("atan2_x4_scalar", |b| b.iter(|| atan2_x4_scalar(black_box(&fy), black_box(&fx))));
 }
 
 criterion_group!(kinematics, benches);

@@ -7,7 +7,9 @@
 //! the controller, the direction of each azimuth and one `atan2` per azimuth
 //! to extract its angle. Measured with callgrind, glibc's `sincos` costs
 //! 100–180 instructions and its `atan2` about 130; these cost 45–65. Both are
-//! branch-light, allocation-free and `#[inline]`.
+//! branch-light, allocation-free and `#[inline]`. [`atan2_lanes`] takes the
+//! arctangents of several vectors at once (the azimuths of a rig), packed two
+//! lanes to an SSE2 register, with the same bits as [`atan2`] lane by lane.
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -96,33 +98,13 @@ const ATAN_QUARTERS: [f64; 5] =
 /// The rounding error of `FRAC_PI_2` (π/2 − FRAC_PI_2).
 const FRAC_PI_2_LO: f64 = 6.123_233_995_736_766e-17;
 
-/// The four-quadrant arctangent `atan2(y, x)` (rad, in `[-π, π]`), the angle
-/// of the vector `(x, y)`; same conventions as `f64::atan2`, including signed
-/// zeros (`atan2(−0, −1) = −π`).
-///
-/// Finite, not-both-zero arguments are reduced to `t = min/max ∈ [0, 1]`, then
-/// to `u = (t − c)/(1 + t c)` about the nearest `c = k/4` (one division in
-/// all), so
-/// `atan t = atan c + atan u` with `|u| ≤ 0.125`, where the odd Taylor series to
-/// u¹⁷ is exact to double precision; the octant is restored with π/2 and π
-/// carried in two parts. Agrees with libm to a few units in the last place
-/// (tested to 4e-16 rad). Anything else (a zero vector, ±∞, NaN) goes to libm.
-#[inline]
-pub fn atan2(y: f64, x: f64) -> f64 {
-    let (ax, ay) = (x.abs(), y.abs());
-    let (num, den) = if ay > ax { (ax, ay) } else { (ay, ax) };
-    // Also false for NaN and for den = 0 (both zero) and den = ∞.
-    if !(den > 0.0 && den.is_finite()) {
-        return y.atan2(x);
-    }
-    // The nearest quarter c = k/4 to t = num/den ∈ [0, 1], by comparisons
-    // (no division), and u = (t − c)/(1 + t c) written with one division.
-    let q = 4.0 * num;
-    let k = usize::from(q > 0.5 * den)
-        + usize::from(q > 1.5 * den)
-        + usize::from(q > 2.5 * den)
-        + usize::from(q > 3.5 * den);
-    let c = k as f64 * 0.25;
+/// `atan(num/den)` for `0 ≤ num ≤ den`, given the nearest quarter `c = k/4`
+/// to `num/den` and `atan_c = atan c`: `u = (t − c)/(1 + t c)` written with
+/// one division, then `atan c + atan u`. The arithmetic [`atan2`] and
+/// [`atan2_lanes`] share, so both perform the same operations in the same
+/// order and round alike.
+#[inline(always)]
+fn atan_about_quarter(num: f64, den: f64, c: f64, atan_c: f64) -> f64 {
     let u = (num - c * den) / (den + c * num);
     // atan u = u (1 − w/3 + w²/5 − … + w⁸/17), w = u², evaluated by Estrin's
     // scheme: independent pairs joined by w², w⁴, w⁸, a short dependency chain
@@ -135,15 +117,147 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     let p45 = 1.0 / 9.0 - w * (1.0 / 11.0);
     let p67 = 1.0 / 13.0 - w * (1.0 / 15.0);
     let poly = (p01 + w2 * p23) + w4 * ((p45 + w2 * p67) + w4 * (1.0 / 17.0));
-    let series = u * poly;
-    let mut a = ATAN_QUARTERS.get(k).copied().unwrap_or(PI / 4.0) + series;
+    atan_c + u * poly
+}
+
+/// `π/2 − a`, with π/2 carried in two parts.
+#[inline(always)]
+fn from_pi_2(a: f64) -> f64 {
+    (FRAC_PI_2 - a) + FRAC_PI_2_LO
+}
+
+/// `π − a`, with π carried in two parts.
+#[inline(always)]
+fn from_pi(a: f64) -> f64 {
+    (PI - a) + 2.0 * FRAC_PI_2_LO
+}
+
+/// The four-quadrant arctangent `atan2(y, x)` (rad, in `[-π, π]`), the angle
+/// of the vector `(x, y)`; same conventions as `f64::atan2`, including signed
+/// zeros (`atan2(−0, −1) = −π`).
+///
+/// Finite, not-both-zero arguments are reduced to `t = min/max ∈ [0, 1]`, then
+/// to `u = (t − c)/(1 + t c)` about the nearest `c = k/4` (one division in
+/// all), so
+/// `atan t = atan c + atan u` with `|u| ≤ 0.125`, where the odd Taylor series to
+/// u¹⁷ is exact to double precision; the octant is restored with π/2 and π
+/// carried in two parts. Agrees with libm to a few units in the last place
+/// (tested to 4e-16 rad). Anything else (a zero vector, ±∞, NaN) goes to libm.
+/// [`atan2_lanes`] gives the same bits for several vectors at once.
+///
+/// Known limit: the reduction overflows for `max(|x|, |y|)` close to
+/// `f64::MAX` (about 9e307 and up) and rounds coarsely within a few multiples
+/// of the smallest subnormal; there the result can be off by up to 0.55 rad,
+/// e.g. `atan2(f64::MAX, f64::MAX)` gives atan(1/4), not π/4, and
+/// `atan2(5e-324, 5e-324)` gives atan(3/4).
+#[inline]
+pub fn atan2(y: f64, x: f64) -> f64 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let (num, den) = if ay > ax { (ax, ay) } else { (ay, ax) };
+    // Also false for NaN and for den = 0 (both zero) and den = ∞.
+    if !(den > 0.0 && den.is_finite()) {
+        return y.atan2(x);
+    }
+    // The nearest quarter c = k/4 to t = num/den ∈ [0, 1], by comparisons
+    // (no division).
+    let q = 4.0 * num;
+    let k = usize::from(q > 0.5 * den)
+        + usize::from(q > 1.5 * den)
+        + usize::from(q > 2.5 * den)
+        + usize::from(q > 3.5 * den);
+    let c = k as f64 * 0.25;
+    let mut a = atan_about_quarter(num, den, c, ATAN_QUARTERS.get(k).copied().unwrap_or(PI / 4.0));
     if ay > ax {
-        a = (FRAC_PI_2 - a) + FRAC_PI_2_LO;
+        a = from_pi_2(a);
     }
     if x.is_sign_negative() {
-        a = (PI - a) + 2.0 * FRAC_PI_2_LO;
+        a = from_pi(a);
     }
     a.copysign(y)
+}
+
+/// `a` where `m` holds, else `b`: a value select, which LLVM emits without a
+/// branch and packs across lanes.
+#[inline(always)]
+fn pick(m: bool, a: f64, b: f64) -> f64 {
+    if m { a } else { b }
+}
+
+/// Whether [`atan2`] takes its main path for `(y, x)` with numbers only: both
+/// finite (so neither NaN) and not both zero. ([`atan2`] also runs the main
+/// path for a NaN `y` with a finite, non-zero `x`; [`atan2_lanes`] hands such
+/// a lane to [`atan2`] too, so the NaN's bits are whatever it makes of them.)
+#[inline(always)]
+fn atan2_is_main(y: f64, x: f64) -> bool {
+    let (ax, ay) = (x.abs(), y.abs());
+    ax < f64::INFINITY && ay < f64::INFINITY && (ax > 0.0 || ay > 0.0)
+}
+
+/// The main path of [`atan2`] without a branch, for one lane of
+/// [`atan2_lanes`]: the swap of `x` and `y`, the quarter `k/4` and the octant
+/// are chosen by value selects instead of branches and a table, and the
+/// arithmetic is [`atan2`]'s own, so for finite, not-both-zero arguments the
+/// result is the same bits.
+#[inline(always)]
+fn atan2_lane(y: f64, x: f64) -> f64 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let swap = ay > ax;
+    let (num, den) = (pick(swap, ax, ay), pick(swap, ay, ax));
+    let q = 4.0 * num;
+    let (k1, k2, k3, k4) = (q > 0.5 * den, q > 1.5 * den, q > 2.5 * den, q > 3.5 * den);
+    // c = k/4 with k the number of comparisons that hold: sums of quarters,
+    // exact. Rounding is monotonic, so 0.5·den ≤ 1.5·den ≤ 2.5·den ≤ 3.5·den
+    // and the comparisons that hold are the first k: the last of them names
+    // atan(k/4).
+    let quarter = |m| pick(m, 0.25, 0.0);
+    let c = (quarter(k1) + quarter(k2)) + (quarter(k3) + quarter(k4));
+    let atan_c = pick(
+        k4,
+        ATAN_QUARTERS[4],
+        pick(k3, ATAN_QUARTERS[3], pick(k2, ATAN_QUARTERS[2], pick(k1, ATAN_QUARTERS[1], ATAN_QUARTERS[0]))),
+    );
+    let a = atan_about_quarter(num, den, c, atan_c);
+    // Both octant corrections are computed, and kept where they apply.
+    let a = pick(swap, from_pi_2(a), a);
+    let a = pick(x.is_sign_negative(), from_pi(a), a);
+    a.copysign(y)
+}
+
+/// `atan2(y[i], x[i])` for every lane `i` (rad, in `[-π, π]`): the angles of
+/// `N` vectors `(x, y)` at once, e.g. of the four azimuth thrusters' forces
+/// `(Fx, Fy)` (N, body frame) in a DP step.
+///
+/// Every lane is bit-identical to [`atan2`] of that lane, for every input
+/// (±0, ±∞, NaN, subnormals), so it has the same accuracy: within a few units
+/// in the last place of libm (tested to 4e-16 rad). The main path runs for all
+/// lanes without a branch, so LLVM packs pairs of lanes into SSE2 `divpd`,
+/// `mulpd`, `addpd` on the baseline x86-64 target; then one check asks whether
+/// any lane is special (a zero vector, ±∞ or NaN), and only such lanes are
+/// redone by [`atan2`] (its libm fallback).
+#[inline]
+pub fn atan2_lanes<const N: usize>(y: &[f64; N], x: &[f64; N]) -> [f64; N] {
+    let mut out = [0.0; N];
+    let mut all_main = true;
+    for ((o, &y), &x) in out.iter_mut().zip(y).zip(x) {
+        *o = atan2_lane(y, x);
+        all_main &= atan2_is_main(y, x);
+    }
+    if !all_main {
+        atan2_redo_special(y, x, &mut out);
+    }
+    out
+}
+
+/// The rare half of [`atan2_lanes`]: redoes the lanes the main path does not
+/// cover with [`atan2`], out of line so the hot code stays small.
+#[cold]
+#[inline(never)]
+fn atan2_redo_special<const N: usize>(y: &[f64; N], x: &[f64; N], out: &mut [f64; N]) {
+    for ((o, &y), &x) in out.iter_mut().zip(y).zip(x) {
+        if !atan2_is_main(y, x) {
+            *o = atan2(y, x);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -193,6 +307,131 @@ mod tests {
         // The octant boundaries and the table's breakpoints.
         for &(y, x) in &[(1.0, 1.0), (-1.0, -1.0), (0.25, 1.0), (0.125, 1.0), (0.375, 1.0), (1.0, 0.875), (0.0, -2.0)] {
             assert!(ulps(atan2(y, x), f64::atan2(y, x)) <= 2.0, "atan2({y}, {x})");
+        }
+    }
+
+    /// `atan2` as it was before the lane kernel (table lookup, branches for
+    /// the octant), kept verbatim to show the restructured one gives the same
+    /// bits.
+    fn atan2_before_lanes(y: f64, x: f64) -> f64 {
+        const ATAN_QUARTERS: [f64; 5] =
+            [0.0, 0.244_978_663_126_864_14, 0.463_647_609_000_806_1, 0.643_501_108_793_284_4, PI / 4.0];
+        let (ax, ay) = (x.abs(), y.abs());
+        let (num, den) = if ay > ax { (ax, ay) } else { (ay, ax) };
+        if !(den > 0.0 && den.is_finite()) {
+            return y.atan2(x);
+        }
+        let q = 4.0 * num;
+        let k = usize::from(q > 0.5 * den)
+            + usize::from(q > 1.5 * den)
+            + usize::from(q > 2.5 * den)
+            + usize::from(q > 3.5 * den);
+        let c = k as f64 * 0.25;
+        let u = (num - c * den) / (den + c * num);
+        let w = u * u;
+        let w2 = w * w;
+        let w4 = w2 * w2;
+        let p01 = 1.0 - w * (1.0 / 3.0);
+        let p23 = 1.0 / 5.0 - w * (1.0 / 7.0);
+        let p45 = 1.0 / 9.0 - w * (1.0 / 11.0);
+        let p67 = 1.0 / 13.0 - w * (1.0 / 15.0);
+        let poly = (p01 + w2 * p23) + w4 * ((p45 + w2 * p67) + w4 * (1.0 / 17.0));
+        let series = u * poly;
+        let mut a = ATAN_QUARTERS[k] + series;
+        if ay > ax {
+            a = (FRAC_PI_2 - a) + FRAC_PI_2_LO;
+        }
+        if x.is_sign_negative() {
+            a = (PI - a) + 2.0 * FRAC_PI_2_LO;
+        }
+        a.copysign(y)
+    }
+
+    /// Values that exercise every branch of `atan2`: signed zeros, ±∞, NaNs
+    /// of both signs, subnormals, the extremes, and magnitudes whose ratios
+    /// fall exactly on the quarter boundaries t = 1/8, 3/8, 5/8, 7/8 and t = 1.
+    fn atan2_special_values() -> Vec<f64> {
+        let mut v = vec![0.0, f64::INFINITY, f64::NAN, 5e-324, 1e-310, f64::MIN_POSITIVE, f64::MAX, 4.5e307, 1e-300];
+        v.extend([1.0, 0.125, 0.375, 0.625, 0.875, 8.0, 3.0, 5.0, 7.0, 0.875f64.next_up(), 0.125f64.next_down()]);
+        let neg: Vec<f64> = v.iter().map(|&a| -a).collect();
+        v.extend(neg);
+        v
+    }
+
+    /// Random (y, x) lanes: mantissas in ±10⁶ times 2^scale for scales from
+    /// the subnormals to overflow, so every octant and both extremes appear.
+    fn lane() -> impl Strategy<Value = (f64, f64)> {
+        (-1e6f64..1e6, -1e6f64..1e6, -1100i32..1010, -1100i32..1010)
+            .prop_map(|(y, x, sy, sx)| (y * 2f64.powi(sy), x * 2f64.powi(sx)))
+    }
+
+    /// Lane-wise and lane by lane, compared as bits (so NaNs must match too).
+    fn assert_lanes_match<const N: usize>(y: [f64; N], x: [f64; N]) {
+        let lanes = atan2_lanes(&y, &x);
+        for i in 0..N {
+            assert_eq!(lanes[i].to_bits(), atan2(y[i], x[i]).to_bits(), "lane {i} of atan2_lanes({y:?}, {x:?})");
+        }
+    }
+
+    #[test]
+    fn atan2_gives_the_same_bits_as_before_the_lane_kernel() {
+        let specials = atan2_special_values();
+        for &y in &specials {
+            for &x in &specials {
+                assert_eq!(atan2(y, x).to_bits(), atan2_before_lanes(y, x).to_bits(), "atan2({y}, {x})");
+            }
+        }
+        // A grid over the circle and over magnitudes from 2⁻¹⁰⁸⁰ to 2¹⁰²⁰.
+        for e in (-1080..=1020).step_by(20) {
+            let r = 2f64.powi(e);
+            for i in 0..2000 {
+                let (s, c) = (f64::from(i) * (PI / 1000.0) - PI).sin_cos();
+                let (y, x) = (r * s, r * c);
+                assert_eq!(atan2(y, x).to_bits(), atan2_before_lanes(y, x).to_bits(), "atan2({y}, {x})");
+            }
+        }
+    }
+
+    #[test]
+    fn atan2_lanes_matches_atan2_on_every_special_combination() {
+        let v = atan2_special_values();
+        let pairs: Vec<(f64, f64)> = v.iter().flat_map(|&y| v.iter().map(move |&x| (y, x))).collect();
+        let n = pairs.len();
+        for i in 0..n {
+            // Mixed lanes: special next to special and next to ordinary.
+            let p = [pairs[i], pairs[(i + 1) % n], pairs[(i + n / 3) % n], pairs[(i + 2 * n / 3) % n]];
+            assert_lanes_match(p.map(|(y, _)| y), p.map(|(_, x)| x));
+            for j in 0..4 {
+                let (mut y, mut x) = ([1.0, -2.0, 3.0e4, -0.5], [2.0, 1.0, -7.0e4, -0.5]);
+                (y[j], x[j]) = pairs[i];
+                assert_lanes_match(y, x);
+            }
+            // Other widths, including one lane and an odd count.
+            assert_lanes_match([pairs[i].0], [pairs[i].1]);
+            assert_lanes_match([pairs[i].0, 1.0, pairs[(i + 5) % n].0], [pairs[i].1, -1.0, pairs[(i + 5) % n].1]);
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn atan2_lanes_is_bit_identical_to_atan2(l in prop::array::uniform4(lane())) {
+            let (y, x) = (l.map(|(y, _)| y), l.map(|(_, x)| x));
+            let lanes = atan2_lanes(&y, &x);
+            for i in 0..4 {
+                prop_assert_eq!(lanes[i].to_bits(), atan2(y[i], x[i]).to_bits(), "lane {} of {:?}, {:?}", i, y, x);
+                prop_assert_eq!(lanes[i].to_bits(), atan2_before_lanes(y[i], x[i]).to_bits());
+            }
+        }
+
+        #[test]
+        fn atan2_lanes_is_bit_identical_on_force_sized_vectors(
+            l in prop::array::uniform4((-1e6f64..1e6, -1e6f64..1e6))
+        ) {
+            let (y, x) = (l.map(|(y, _)| y), l.map(|(_, x)| x));
+            let lanes = atan2_lanes(&y, &x);
+            for i in 0..4 {
+                prop_assert_eq!(lanes[i].to_bits(), atan2(y[i], x[i]).to_bits(), "lane {} of {:?}, {:?}", i, y, x);
+            }
         }
     }
 
