@@ -1,11 +1,12 @@
 //! Kinematics hot paths: the 6-DOF transformation J(η) of eq. (33) and the
 //! trigonometry every rotation is built from (keel-math's `sin_cos`/`atan2`
-//! next to libm's, so the gain is measured, not claimed).
+//! next to libm's, and the lane-wise versions for a rig's four azimuths next
+//! to four scalar calls, so the gain is measured, not claimed).
 #![allow(clippy::unwrap_used, missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use keel_math::rotation::jzyx;
-use keel_math::trig::{atan2, atan2_lanes, sin_cos};
+use keel_math::trig::{atan2, atan2_lanes, sin_cos, sin_cos_lanes};
 use nalgebra::Vector6;
 use std::hint::black_box;
 
@@ -20,6 +21,19 @@ fn atan2_x4_lanes(fy: &[f64; 4], fx: &[f64; 4]) -> [f64; 4] {
 #[inline(never)]
 fn atan2_x4_scalar(fy: &[f64; 4], fx: &[f64; 4]) -> [f64; 4] {
     std::array::from_fn(|i| atan2(fy[i], fx[i]))
+}
+
+/// Four azimuth angles' sines and cosines in one lane-wise call.
+#[inline(never)]
+fn sin_cos_x4_lanes(alpha: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
+    sin_cos_lanes(alpha)
+}
+
+/// The same by four scalar calls.
+#[inline(never)]
+fn sin_cos_x4_scalar(alpha: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
+    let sc: [(f64, f64); 4] = std::array::from_fn(|i| sin_cos(alpha[i]));
+    (sc.map(|p| p.0), sc.map(|p| p.1))
 }
 
 fn benches(c: &mut Criterion) {
@@ -42,6 +56,10 @@ fn benches(c: &mut Criterion) {
     let fx = [1.2e5, -8.0e4, -2.0e4, 6.3e4];
     c.bench_function("atan2_x4_lanes", |b| b.iter(|| atan2_x4_lanes(black_box(&fy), black_box(&fx))));
     c.bench_function("atan2_x4_scalar", |b| b.iter(|| atan2_x4_scalar(black_box(&fy), black_box(&fx))));
+    // Four azimuth angles (rad), one in each quadrant.
+    let alpha = [0.3, 2.4, -2.9, -1.1];
+    c.bench_function("sin_cos_x4_lanes", |b| b.iter(|| sin_cos_x4_lanes(black_box(&alpha))));
+    c.bench_function("sin_cos_x4_scalar", |b| b.iter(|| sin_cos_x4_scalar(black_box(&alpha))));
 }
 
 criterion_group!(kinematics, benches);

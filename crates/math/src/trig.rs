@@ -7,9 +7,10 @@
 //! the controller, the direction of each azimuth and one `atan2` per azimuth
 //! to extract its angle. Measured with callgrind, glibc's `sincos` costs
 //! 100–180 instructions and its `atan2` about 130; these cost 45–65. Both are
-//! branch-light, allocation-free and `#[inline]`. [`atan2_lanes`] takes the
-//! arctangents of several vectors at once (the azimuths of a rig), packed two
-//! lanes to an SSE2 register, with the same bits as [`atan2`] lane by lane.
+//! branch-light, allocation-free and `#[inline]`. [`atan2_lanes`] and
+//! [`sin_cos_lanes`] do the same for several arguments at once (the azimuths
+//! of a rig), two lanes to an SSE2 register, with the same bits as [`atan2`]
+//! and [`sin_cos`] lane by lane.
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -72,6 +73,7 @@ const SIN_EIGHTHS: [f64; 16] = [
 /// `sin x = sin(kπ/8) cos r + cos(kπ/8) sin r`,
 /// `cos x = cos(kπ/8) cos r − sin(kπ/8) sin r` from a table and the series of
 /// `r`. Beyond that, and for NaN or ±∞ (which give NaN), `f64::sin_cos`.
+/// [`sin_cos_lanes`] gives the same bits for several angles at once.
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs() <= PI_8_A * 0.5 {
@@ -81,14 +83,75 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs().partial_cmp(&REDUCE_MAX) != Some(std::cmp::Ordering::Less) {
         return x.sin_cos();
     }
-    let shifted = x * (8.0 / PI) + ROUNDER;
-    let k = shifted - ROUNDER;
-    let r = ((x - k * PI_8_A) - k * PI_8_B) - k * PI_8_C;
+    let (shifted, r) = reduce_eighths(x);
     // The low mantissa bits of `shifted` hold k in two's complement.
     let i = (shifted.to_bits() & 15) as usize;
     let (sa, ca) = (SIN_EIGHTHS[i], SIN_EIGHTHS[(i + 4) & 15]);
-    let (sr, cr) = series(r);
+    add_angles(sa, ca, series(r))
+}
+
+/// `x = kπ/8 + r` (Cody–Waite, π/8 in three parts): returns `shifted`, whose
+/// low mantissa bits hold `k` (`k = shifted − ROUNDER`), and `r`.
+#[inline(always)]
+fn reduce_eighths(x: f64) -> (f64, f64) {
+    let shifted = x * (8.0 / PI) + ROUNDER;
+    let k = shifted - ROUNDER;
+    (shifted, ((x - k * PI_8_A) - k * PI_8_B) - k * PI_8_C)
+}
+
+/// `(sin(a + r), cos(a + r))` from `sin a`, `cos a` and `(sin r, cos r)`.
+#[inline(always)]
+fn add_angles(sa: f64, ca: f64, (sr, cr): (f64, f64)) -> (f64, f64) {
     (sa * cr + ca * sr, ca * cr - sa * sr)
+}
+
+/// `(sin x, cos x)` for every lane of `x` (rad), as two arrays: sines, then
+/// cosines; e.g. the directions of a rig's azimuth thrusters, or the
+/// attitudes of several vessels.
+///
+/// Every lane is bit-identical to [`sin_cos`] of that lane, for every input
+/// (±0, subnormals, ±∞, NaN), so it has the same accuracy: within 3 ulp of
+/// libm, or 3e-16 absolute near a zero. All lanes run the reduction by π/8
+/// without a branch (for `|x| ≤ π/16`, where [`sin_cos`] takes the series of
+/// `x` directly, `k = 0`, `r = x` and the table's 0 and 1 reproduce it
+/// exactly), so LLVM packs pairs of lanes into SSE2 `mulpd`, `addpd` on the
+/// baseline x86-64 target, with one table load per lane for `sin(kπ/8)` and
+/// `cos(kπ/8)`; lanes with `|x| ≥ 10⁵`, ±∞ or NaN are redone by [`sin_cos`]
+/// (its libm fallback) after one check.
+#[inline]
+pub fn sin_cos_lanes<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
+    let (mut s, mut c) = ([0.0; N], [0.0; N]);
+    let mut all_main = true;
+    for ((s, c), &x) in s.iter_mut().zip(&mut c).zip(x) {
+        let (shifted, r) = reduce_eighths(x);
+        let i = (shifted.to_bits() & 15) as usize;
+        let (sa, ca) = (SIN_EIGHTHS[i], SIN_EIGHTHS[(i + 4) & 15]);
+        (*s, *c) = add_angles(sa, ca, series(r));
+        all_main &= reducible(x);
+    }
+    if !all_main {
+        sin_cos_redo_special(x, &mut s, &mut c);
+    }
+    (s, c)
+}
+
+/// Whether [`sin_cos`] reduces `x` by π/8 itself: `|x| < 10⁵` (false for NaN
+/// and ±∞).
+#[inline(always)]
+fn reducible(x: f64) -> bool {
+    x.abs() < REDUCE_MAX
+}
+
+/// The rare half of [`sin_cos_lanes`]: redoes the lanes beyond the reduction
+/// range (or NaN) with [`sin_cos`], out of line.
+#[cold]
+#[inline(never)]
+fn sin_cos_redo_special<const N: usize>(x: &[f64; N], s: &mut [f64; N], c: &mut [f64; N]) {
+    for ((s, c), &x) in s.iter_mut().zip(c).zip(x) {
+        if !reducible(x) {
+            (*s, *c) = sin_cos(x);
+        }
+    }
 }
 
 /// `atan(k/4)` for `k = 0..=4`, correctly rounded.
@@ -424,6 +487,22 @@ mod tests {
         }
 
         #[test]
+        fn sin_cos_lanes_is_bit_identical_to_sin_cos(
+            x in prop::array::uniform4(prop_oneof![
+                -1.2e5f64..1.2e5,
+                (-1e6f64..1e6, -1100i32..20).prop_map(|(m, s)| m * 2f64.powi(s)),
+            ])
+        ) {
+            let (s, c) = sin_cos_lanes(&x);
+            for i in 0..4 {
+                let (ss, sc) = sin_cos(x[i]);
+                prop_assert_eq!((s[i].to_bits(), c[i].to_bits()), (ss.to_bits(), sc.to_bits()), "lane {} of {:?}", i, x);
+                let (os, oc) = sin_cos_before_lanes(x[i]);
+                prop_assert_eq!((ss.to_bits(), sc.to_bits()), (os.to_bits(), oc.to_bits()));
+            }
+        }
+
+        #[test]
         fn atan2_lanes_is_bit_identical_on_force_sized_vectors(
             l in prop::array::uniform4((-1e6f64..1e6, -1e6f64..1e6))
         ) {
@@ -432,6 +511,82 @@ mod tests {
             for i in 0..4 {
                 prop_assert_eq!(lanes[i].to_bits(), atan2(y[i], x[i]).to_bits(), "lane {} of {:?}, {:?}", i, y, x);
             }
+        }
+    }
+
+    /// `sin_cos` as it was before the lane kernel, kept verbatim to show the
+    /// shared helpers give the same bits.
+    fn sin_cos_before_lanes(x: f64) -> (f64, f64) {
+        if x.abs() <= PI_8_A * 0.5 {
+            return series(x);
+        }
+        if x.abs().partial_cmp(&REDUCE_MAX) != Some(std::cmp::Ordering::Less) {
+            return x.sin_cos();
+        }
+        let shifted = x * (8.0 / PI) + ROUNDER;
+        let k = shifted - ROUNDER;
+        let r = ((x - k * PI_8_A) - k * PI_8_B) - k * PI_8_C;
+        let i = (shifted.to_bits() & 15) as usize;
+        let (sa, ca) = (SIN_EIGHTHS[i], SIN_EIGHTHS[(i + 4) & 15]);
+        let (sr, cr) = series(r);
+        (sa * cr + ca * sr, ca * cr - sa * sr)
+    }
+
+    /// Angles at every branch of `sin_cos`: signed zeros, subnormals, the
+    /// series/reduction boundary π/16, the table points kπ/8 and their
+    /// neighbours, the reduction limit 10⁵, and beyond (±∞, NaN, f64::MAX).
+    fn sin_cos_special_values() -> Vec<f64> {
+        let mut v = vec![0.0, 5e-324, 1e-310, f64::MIN_POSITIVE, 1e-8, PI_8_A * 0.5, REDUCE_MAX, 3.0e5];
+        v.extend([f64::MAX, f64::INFINITY, f64::NAN, (PI_8_A * 0.5).next_up(), REDUCE_MAX.next_down()]);
+        for k in 1..=40 {
+            let x = f64::from(k) * PI / 8.0;
+            v.extend([x, x.next_up(), x.next_down(), x + PI / 16.0]);
+        }
+        v.extend([12_345.678, 99_999.9]);
+        let neg: Vec<f64> = v.iter().map(|&a| -a).collect();
+        v.extend(neg);
+        v
+    }
+
+    fn assert_sin_cos_lanes_match<const N: usize>(x: [f64; N]) {
+        let (s, c) = sin_cos_lanes(&x);
+        for i in 0..N {
+            let (ss, sc) = sin_cos(x[i]);
+            assert_eq!((s[i].to_bits(), c[i].to_bits()), (ss.to_bits(), sc.to_bits()), "lane {i} of {x:?}");
+        }
+    }
+
+    #[test]
+    fn sin_cos_gives_the_same_bits_as_before_the_lane_kernel() {
+        for &x in &sin_cos_special_values() {
+            let ((s, c), (os, oc)) = (sin_cos(x), sin_cos_before_lanes(x));
+            assert_eq!((s.to_bits(), c.to_bits()), (os.to_bits(), oc.to_bits()), "sin_cos({x})");
+        }
+        for i in -200_000..=200_000 {
+            let x = f64::from(i) * 0.51e-3; // ±102 rad
+            let ((s, c), (os, oc)) = (sin_cos(x), sin_cos_before_lanes(x));
+            assert_eq!((s.to_bits(), c.to_bits()), (os.to_bits(), oc.to_bits()), "sin_cos({x})");
+        }
+    }
+
+    #[test]
+    fn sin_cos_lanes_matches_sin_cos_on_every_special_value() {
+        let v = sin_cos_special_values();
+        let n = v.len();
+        for i in 0..n {
+            assert_sin_cos_lanes_match([v[i], v[(i + 1) % n], v[(i + n / 3) % n], v[(i + 2 * n / 3) % n]]);
+            for j in 0..4 {
+                let mut x = [0.3, -2.4, 1e3, -0.05];
+                x[j] = v[i];
+                assert_sin_cos_lanes_match(x);
+            }
+            assert_sin_cos_lanes_match([v[i]]);
+            assert_sin_cos_lanes_match([v[i], 0.7, v[(i + 5) % n]]);
+        }
+        // The whole table range, two lanes at a time, on a fine grid.
+        for i in -20_000..=20_000 {
+            let x = f64::from(i) * 2.1e-4;
+            assert_sin_cos_lanes_match([x, -x - 1.0]);
         }
     }
 
