@@ -195,6 +195,11 @@ fn from_pi(a: f64) -> f64 {
     (PI - a) + 2.0 * FRAC_PI_2_LO
 }
 
+/// The magnitudes `max(|x|, |y|)` (2⁻¹⁰⁰⁰ and 2¹⁰⁰⁰) between which [`atan2`]
+/// reduces by itself.
+const REDUCE_TINY: f64 = 9.332_636_185_032_189e-302;
+const REDUCE_HUGE: f64 = 1.071_508_607_186_267_3e301;
+
 /// The four-quadrant arctangent `atan2(y, x)` (rad, in `[-π, π]`), the angle
 /// of the vector `(x, y)`; same conventions as `f64::atan2`, including signed
 /// zeros (`atan2(−0, −1) = −π`).
@@ -205,20 +210,19 @@ fn from_pi(a: f64) -> f64 {
 /// `atan t = atan c + atan u` with `|u| ≤ 0.125`, where the odd Taylor series to
 /// u¹⁷ is exact to double precision; the octant is restored with π/2 and π
 /// carried in two parts. Agrees with libm to a few units in the last place
-/// (tested to 4e-16 rad). Anything else (a zero vector, ±∞, NaN) goes to libm.
+/// (tested to 4e-16 rad). Anything else (a zero vector, ±∞, NaN, and the
+/// extreme magnitudes below) goes to libm.
 /// [`atan2_lanes`] gives the same bits for several vectors at once.
 ///
-/// Known limit: the reduction overflows for `max(|x|, |y|)` close to
-/// `f64::MAX` (about 9e307 and up) and rounds coarsely within a few multiples
-/// of the smallest subnormal; there the result can be off by up to 0.55 rad,
-/// e.g. `atan2(f64::MAX, f64::MAX)` gives atan(1/4), not π/4, and
-/// `atan2(5e-324, 5e-324)` gives atan(3/4).
+/// The reduction's comparisons `4 num > (j + ½) den` are exact only while
+/// neither side overflows nor rounds as a subnormal, so vectors with
+/// `max(|x|, |y|)` outside `[2⁻¹⁰⁰⁰, 2¹⁰⁰⁰]` go to libm as well.
 #[inline]
 pub fn atan2(y: f64, x: f64) -> f64 {
     let (ax, ay) = (x.abs(), y.abs());
     let (num, den) = if ay > ax { (ax, ay) } else { (ay, ax) };
-    // Also false for NaN and for den = 0 (both zero) and den = ∞.
-    if !(den > 0.0 && den.is_finite()) {
+    // Also false for NaN, for den = 0 (both zero) and for den = ∞.
+    if !(REDUCE_TINY..=REDUCE_HUGE).contains(&den) {
         return y.atan2(x);
     }
     // The nearest quarter c = k/4 to t = num/den ∈ [0, 1], by comparisons
@@ -253,7 +257,8 @@ fn pick(m: bool, a: f64, b: f64) -> f64 {
 #[inline(always)]
 fn atan2_is_main(y: f64, x: f64) -> bool {
     let (ax, ay) = (x.abs(), y.abs());
-    ax < f64::INFINITY && ay < f64::INFINITY && (ax > 0.0 || ay > 0.0)
+    // False for a NaN component.
+    ax <= REDUCE_HUGE && ay <= REDUCE_HUGE && (ax >= REDUCE_TINY || ay >= REDUCE_TINY)
 }
 
 /// The main path of [`atan2`] without a branch, for one lane of
@@ -295,7 +300,7 @@ fn atan2_lane(y: f64, x: f64) -> f64 {
 /// in the last place of libm (tested to 4e-16 rad). The main path runs for all
 /// lanes without a branch, so LLVM packs pairs of lanes into SSE2 `divpd`,
 /// `mulpd`, `addpd` on the baseline x86-64 target; then one check asks whether
-/// any lane is special (a zero vector, ±∞ or NaN), and only such lanes are
+/// any lane is special (a zero vector, ±∞, NaN or an extreme magnitude), and only such lanes are
 /// redone by [`atan2`] (its libm fallback).
 #[inline]
 pub fn atan2_lanes<const N: usize>(y: &[f64; N], x: &[f64; N]) -> [f64; N] {
@@ -436,12 +441,39 @@ mod tests {
         }
     }
 
+    /// A finite, non-zero vector whose larger magnitude lies outside
+    /// `[2⁻¹⁰⁰⁰, 2¹⁰⁰⁰]`: where the old reduction went wrong, now libm's.
+    fn extreme(y: f64, x: f64) -> bool {
+        let m = x.abs().max(y.abs());
+        m.is_finite() && m > 0.0 && !(REDUCE_TINY..=REDUCE_HUGE).contains(&m)
+    }
+
+    /// The same bits as the kernel before the lane version, except for the
+    /// extreme magnitudes, where the result is libm's exactly.
+    fn assert_as_before(y: f64, x: f64) {
+        let want = if extreme(y, x) { y.atan2(x) } else { atan2_before_lanes(y, x) };
+        assert_eq!(atan2(y, x).to_bits(), want.to_bits(), "atan2({y}, {x})");
+    }
+
+    #[test]
+    fn atan2_of_extreme_magnitudes_is_libm() {
+        // The old kernel's reduction overflowed or rounded here by up to 0.55 rad.
+        for (y, x) in [(f64::MAX, f64::MAX), (5e-324, 5e-324), (-3e-323, 1.5e-323), (1e301, -2e301)] {
+            assert_eq!(atan2(y, x).to_bits(), y.atan2(x).to_bits(), "atan2({y}, {x})");
+            assert_eq!(atan2_lanes(&[y, 1.0], &[x, 1.0])[0].to_bits(), y.atan2(x).to_bits());
+        }
+        assert!((atan2(f64::MAX, f64::MAX) - PI / 4.0).abs() < 1e-15);
+        // Just inside the range the kernel itself answers, still correctly.
+        assert!((atan2(REDUCE_HUGE, REDUCE_HUGE) - PI / 4.0).abs() < 1e-15);
+        assert!((atan2(REDUCE_TINY, REDUCE_TINY) - PI / 4.0).abs() < 1e-15);
+    }
+
     #[test]
     fn atan2_gives_the_same_bits_as_before_the_lane_kernel() {
         let specials = atan2_special_values();
         for &y in &specials {
             for &x in &specials {
-                assert_eq!(atan2(y, x).to_bits(), atan2_before_lanes(y, x).to_bits(), "atan2({y}, {x})");
+                assert_as_before(y, x);
             }
         }
         // A grid over the circle and over magnitudes from 2⁻¹⁰⁸⁰ to 2¹⁰²⁰.
@@ -450,7 +482,7 @@ mod tests {
             for i in 0..2000 {
                 let (s, c) = (f64::from(i) * (PI / 1000.0) - PI).sin_cos();
                 let (y, x) = (r * s, r * c);
-                assert_eq!(atan2(y, x).to_bits(), atan2_before_lanes(y, x).to_bits(), "atan2({y}, {x})");
+                assert_as_before(y, x);
             }
         }
     }
@@ -482,7 +514,7 @@ mod tests {
             let lanes = atan2_lanes(&y, &x);
             for i in 0..4 {
                 prop_assert_eq!(lanes[i].to_bits(), atan2(y[i], x[i]).to_bits(), "lane {} of {:?}, {:?}", i, y, x);
-                prop_assert_eq!(lanes[i].to_bits(), atan2_before_lanes(y[i], x[i]).to_bits());
+                assert_as_before(y[i], x[i]);
             }
         }
 
