@@ -85,8 +85,17 @@ impl Extract {
     /// at the fixed angle for a fixed thruster whose signed thrust is `f = F_x`.
     #[inline]
     pub fn command(&self, f: Vector2<f64>) -> (f64, Direction) {
+        let polar = if self.fixed.is_none() { Direction::polar(f.x, f.y) } else { None };
+        self.command_with(f, polar)
+    }
+
+    /// [`command`](Self::command) given `polar = Direction::polar(F_x, F_y)`
+    /// (evaluated by the caller, e.g. for several thrusters at once; ignored
+    /// for a fixed thruster).
+    #[inline]
+    pub fn command_with(&self, f: Vector2<f64>, polar: Option<(f64, Direction)>) -> (f64, Direction) {
         match self.fixed {
-            None => match Direction::polar(f.x, f.y) {
+            None => match polar {
                 Some((norm, dir)) => ((norm * self.inv_k).sqrt(), dir),
                 // No force (or one too large to measure): the angle of atan2's
                 // conventions for signed zeros, and √(|F|/K) as it comes.
@@ -98,6 +107,9 @@ impl Extract {
         }
     }
 }
+
+/// Thrusters whose force directions are evaluated together (two SSE2 pairs).
+const LANES: usize = 4;
 
 /// The weighted pseudo-inverse allocator, factorized once per layout:
 /// `u = W⁻¹ T_eᵀ (T_e W⁻¹ T_eᵀ)⁻¹ τ₃` minimizes `uᵀ W u` subject to
@@ -203,9 +215,18 @@ impl PseudoInverse {
     pub fn allocate_into(&self, tau3: &Vector3<f64>, out: &mut AzimuthCommands) -> Result<(), AllocationError> {
         check_demand(tau3)?;
         out.len = self.len;
-        for i in 0..self.len {
-            let f = self.blocks[i] * tau3;
-            out.set(i, self.extract[i].command(f), f);
+        // The forces first, then their polar forms four at a time (padded
+        // with a unit vector), then the commands.
+        for start in (0..self.len).step_by(LANES) {
+            let forces: [Vector2<f64>; LANES] = std::array::from_fn(|k| match self.blocks.get(start + k) {
+                Some(b) if start + k < self.len => b * tau3,
+                _ => Vector2::new(1.0, 0.0),
+            });
+            let polar = Direction::polar_lanes(&forces.map(|f| f.x), &forces.map(|f| f.y));
+            for k in 0..LANES.min(self.len - start) {
+                let i = start + k;
+                out.set(i, self.extract[i].command_with(forces[k], polar[k]), forces[k]);
+            }
         }
         Ok(())
     }

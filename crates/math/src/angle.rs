@@ -1,6 +1,6 @@
 //! Angle wrapping and saturation.
 
-use crate::trig::{atan2, sin_cos};
+use crate::trig::{atan2, atan2_lanes, sin_cos};
 use nalgebra::Vector2;
 use std::f64::consts::PI;
 
@@ -92,6 +92,26 @@ impl Direction {
         }
         let r = s.sqrt();
         Some((r, Self::of_normalized(x, y, r)))
+    }
+
+    /// [`polar`](Self::polar) of `N` vectors `(x[i], y[i])` at once, with the
+    /// same bits per lane: the arctangents by keel-math's
+    /// [`atan2_lanes`](crate::trig::atan2_lanes) and the square roots in one
+    /// pass, which the compiler packs into two-lane SIMD. If any lane's
+    /// `x² + y²` under- or overflows, every lane takes the scalar path.
+    #[inline]
+    pub fn polar_lanes<const N: usize>(x: &[f64; N], y: &[f64; N]) -> [Option<(f64, Self)>; N] {
+        let s: [f64; N] = std::array::from_fn(|i| x[i] * x[i] + y[i] * y[i]);
+        if !s.iter().all(|s| (f64::MIN_POSITIVE..f64::INFINITY).contains(s)) {
+            return std::array::from_fn(|i| Self::polar(x[i], y[i]));
+        }
+        let r = s.map(f64::sqrt);
+        let a = atan2_lanes(y, x);
+        std::array::from_fn(|i| {
+            // As in `of_normalized`: only +π needs wrapping.
+            let angle = if a[i] >= PI { -PI } else { a[i] };
+            Some((r[i], Self { angle, along: Vector2::new(x[i], y[i]), length: r[i] }))
+        })
     }
 
     /// [`polar`](Self::polar) where `x² + y²` under- or overflows (or is
@@ -225,6 +245,25 @@ mod tests {
             let (r, d) = Direction::polar(x, y).unwrap();
             assert!(r.is_finite() && r > 0.0, "{x}, {y}: {r}");
             assert!((d.unit().norm() - 1.0).abs() < 1e-15, "{x}, {y}: {}", d.unit());
+        }
+    }
+
+    proptest! {
+        /// Lane by lane, `polar_lanes` is `polar`, bit for bit, zero vectors
+        /// and extreme magnitudes included.
+        #[test]
+        fn polar_lanes_is_polar(v in prop::array::uniform4((-1e6f64..1e6, -1e6f64..1e6, -1100i32..1000, 0u8..8))) {
+            let lane = |(m, n, e, kind): (f64, f64, i32, u8)| match kind {
+                0 => (0.0, 0.0),
+                1 => (m, 0.0),
+                _ => (m * 2f64.powi(e), n * 2f64.powi(e)),
+            };
+            let v = v.map(lane);
+            let (x, y) = (v.map(|p| p.0), v.map(|p| p.1));
+            let lanes = Direction::polar_lanes(&x, &y);
+            for i in 0..4 {
+                prop_assert_eq!(lanes[i], Direction::polar(x[i], y[i]), "lane {} of {:?}", i, v);
+            }
         }
     }
 }
