@@ -5,7 +5,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use keel_math::integrate::rk4_step;
 use keel_models::rig::Rig;
-use keel_sim::dp::{AllocatorKind, Integrator, ThrusterConfig};
+use keel_sim::dp::{AllocatorKind, Integrator, SetpointChange, ThrusterConfig};
 use nalgebra::{SVector, Vector3, Vector6};
 use std::hint::black_box;
 
@@ -30,6 +30,34 @@ fn dp_closed_loop_step(c: &mut Criterion) {
     c.bench_function("dp_closed_loop_step", |b| b.iter(|| black_box(&mut lp).step().unwrap()));
 }
 
+/// The same step while manoeuvring: the set-point jumps every 60 s between
+/// two poses 40 m and 1 rad apart, so the allocator's angles swing and the
+/// azimuths turn at their rate limit (each rate-limited turn evaluates its
+/// own sin/cos). The list of jumps outlasts any criterion run (10⁴ jumps,
+/// 6·10⁵ s, 3·10⁷ steps).
+fn dp_closed_loop_step_manoeuvre(c: &mut Criterion) {
+    let setpoints = (1..=10_000)
+        .map(|k| SetpointChange {
+            time: 60.0 * f64::from(k),
+            setpoint: if k % 2 == 1 { [20.0, -20.0, 1.7] } else { [-20.0, 20.0, 0.7] },
+        })
+        .collect();
+    let cfg = ThrusterConfig {
+        allocator: AllocatorKind::PseudoInverse,
+        integrator: Integrator::Euler,
+        integral: false,
+        reference: false,
+        h: 0.02,
+        setpoint: [-20.0, 20.0, 0.7],
+        setpoints,
+        eta0: [2.0, -1.0, 0.0, 0.0, 0.0, 0.75],
+        duration: 1.0,
+        ..ThrusterConfig::default()
+    };
+    let mut lp = cfg.build().unwrap();
+    c.bench_function("dp_closed_loop_step_manoeuvre", |b| b.iter(|| black_box(&mut lp).step().unwrap()));
+}
+
 fn rig_rk4_step(c: &mut Criterion) {
     let rig = Rig::builtin("exam2018").unwrap();
     let tau = Vector6::new(1e5, -2e5, 0.0, 2e6, 1e6, 3e6);
@@ -50,5 +78,5 @@ fn rig_rk4_step(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, dp_closed_loop_step, rig_rk4_step);
+criterion_group!(benches, dp_closed_loop_step, dp_closed_loop_step_manoeuvre, rig_rk4_step);
 criterion_main!(benches);
