@@ -314,10 +314,12 @@ fn ensure_no_overflow3(what: &str, v: &Vector3<f64>) -> Result<(), ControlError>
 
 /// Checks a user-supplied 3-vector for finiteness, naming it.
 pub(crate) fn ensure_finite3(what: &str, v: &[f64; 3]) -> Result<(), ControlError> {
-    for (i, x) in v.iter().enumerate() {
-        finite(&format!("{what}[{i}]"), *x)?;
+    // The name is formatted only for the entry that is refused: this runs
+    // every sample of the reference model and must not allocate.
+    match v.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(i) => finite(&format!("{what}[{i}]"), v[i]).map(|_| ()),
     }
-    Ok(())
 }
 
 #[cfg(test)]
