@@ -194,28 +194,92 @@ impl Config {
     /// Builds the closed loop this configuration describes.
     ///
     /// # Errors
-    /// [`DpError::Model`] for an unknown rig or bad current, [`DpError::Control`]
-    /// for bad periods, damping, limits or sample time.
+    /// [`DpError::Config`] naming the key of a bad value (rig, periods,
+    /// damping, thrust limits, current, set-point, initial pose, thrust depth,
+    /// h, duration).
     pub fn build(&self) -> Result<DpLoop, DpError> {
-        let rig = Rig::builtin(&self.rig)?;
-        let dof3 = rig.reduce_3dof();
-        let mut omega = [0.0; 3];
-        for (i, (w, t)) in omega.iter_mut().zip(self.periods_s).enumerate() {
-            if !(t.is_finite() && t > 0.0) {
-                return Err(ControlError::NotPositive { what: format!("periods_s[{i}]"), value: t }.into());
-            }
-            *w = 2.0 * std::f64::consts::PI / t;
+        let (rig, pid) = self.shared().build()?;
+        if !self.thrust_depth_m.is_finite() {
+            return Err(config_error("thrust_depth_m", format!("must be finite, got {}", self.thrust_depth_m)));
         }
+        let thrust =
+            if self.thrust_depth_m == 0.0 { ThrustPoint::Origin } else { ThrustPoint::Depth(self.thrust_depth_m) };
+        let current = Vector3::from(self.current_n);
+        Ok(DpLoop::new(rig, pid, current, thrust, Vector3::from(self.setpoint), Vector6::from(self.eta0)))
+    }
+
+    fn shared(&self) -> Shared<'_> {
+        Shared {
+            rig: &self.rig,
+            periods_s: self.periods_s,
+            zeta: self.zeta,
+            integral: self.integral,
+            tau_max: self.tau_max,
+            current_n: self.current_n,
+            setpoint: self.setpoint,
+            eta0: self.eta0,
+            h: self.h,
+            duration: self.duration,
+        }
+    }
+}
+
+/// The keys both DP configurations have, checked and turned into the rig and
+/// its pole-placement PID in one place. (The two configurations stay two
+/// serde structs because `deny_unknown_fields` does not combine with
+/// `flatten`.)
+struct Shared<'a> {
+    rig: &'a str,
+    periods_s: [f64; 3],
+    zeta: [f64; 3],
+    integral: bool,
+    tau_max: [f64; 3],
+    current_n: [f64; 3],
+    setpoint: [f64; 3],
+    eta0: [f64; 6],
+    h: f64,
+    duration: f64,
+}
+
+impl Shared<'_> {
+    /// The rig and the PID of eq. (44)/(46) (`Ki = Kp diag(ω/10)` with
+    /// `integral`), after checking every shared key; errors name the key.
+    fn build(&self) -> Result<(Rig, DpPid), DpError> {
+        let rig = Rig::builtin(self.rig).map_err(|e| config_error("rig", e.to_string()))?;
+        let omega = omegas("periods_s", self.periods_s)?;
+        check_zeta("zeta", self.zeta)?;
+        if !(self.h.is_finite() && self.h > 0.0) {
+            return Err(config_error("h", format!("must be a positive sample time in s, got {}", self.h)));
+        }
+        if !(self.duration.is_finite() && self.duration >= self.h) {
+            return Err(config_error("duration", format!("must be at least h = {} s, got {}", self.h, self.duration)));
+        }
+        for (i, t) in self.tau_max.iter().enumerate() {
+            if t.is_nan() || *t <= 0.0 {
+                return Err(config_error(
+                    &format!("tau_max[{i}]"),
+                    format!("must be positive (inf for none), got {t}"),
+                ));
+            }
+        }
+        finite_key("current_n", &self.current_n)?;
+        finite_key("setpoint", &self.setpoint)?;
+        finite_key("eta0", &self.eta0)?;
+        let dof3 = rig.reduce_3dof();
         let mut gains = DpGains::pole_placement(&dof3.m, &dof3.d, omega, self.zeta)?;
         if self.integral {
             gains = gains.with_integral_rule(omega)?;
         }
         let pid = DpPid::new(gains, self.tau_max, self.h)?;
-        let thrust =
-            if self.thrust_depth_m == 0.0 { ThrustPoint::Origin } else { ThrustPoint::Depth(self.thrust_depth_m) };
-        let current = Vector3::from(self.current_n);
-        keel_math::validate::ensure_finite(&current, "current_n").map_err(ModelError::from)?;
-        Ok(DpLoop::new(rig, pid, current, thrust, Vector3::from(self.setpoint), Vector6::from(self.eta0)))
+        Ok((rig, pid))
+    }
+}
+
+/// Every entry of `v` finite, else a config error naming `key[i]`.
+fn finite_key(key: &str, v: &[f64]) -> Result<(), DpError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(config_error(&format!("{key}[{i}]"), format!("must be finite, got {}", v[i]))),
+        None => Ok(()),
     }
 }
 
@@ -433,34 +497,30 @@ fn check_zeta(key: &str, zeta: [f64; 3]) -> Result<(), DpError> {
 }
 
 impl ThrusterConfig {
+    fn shared(&self) -> Shared<'_> {
+        Shared {
+            rig: &self.rig,
+            periods_s: self.periods_s,
+            zeta: self.zeta,
+            integral: self.integral,
+            tau_max: [f64::INFINITY; 3],
+            current_n: self.current_n,
+            setpoint: self.setpoint,
+            eta0: self.eta0,
+            h: self.h,
+            duration: self.duration,
+        }
+    }
+
     /// Builds the closed loop this configuration describes.
     ///
     /// # Errors
-    /// [`DpError::Config`] naming the key of a bad value (periods, damping,
-    /// lag, set-point times, failure index or time, h), [`DpError::Model`] for
-    /// an unknown rig, [`DpError::Allocation`] if the layout cannot be
-    /// allocated.
+    /// [`DpError::Config`] naming the key of a bad value (rig, periods,
+    /// damping, current, set-points and their times, initial pose, lag,
+    /// failure index or time, h, duration), [`DpError::Allocation`] if the
+    /// layout cannot be allocated.
     pub fn build(&self) -> Result<ThrusterDp, DpError> {
-        let rig = Rig::builtin(&self.rig).map_err(|e| config_error("rig", e.to_string()))?;
-        let dof3 = rig.reduce_3dof();
-        let omega = omegas("periods_s", self.periods_s)?;
-        check_zeta("zeta", self.zeta)?;
-        if !(self.h.is_finite() && self.h > 0.0) {
-            return Err(config_error("h", format!("must be a positive sample time in s, got {}", self.h)));
-        }
-        if !(self.duration.is_finite() && self.duration >= self.h) {
-            return Err(config_error("duration", format!("must be at least h = {} s, got {}", self.h, self.duration)));
-        }
-        let mut gains = DpGains::pole_placement(&dof3.m, &dof3.d, omega, self.zeta)?;
-        if self.integral {
-            gains = gains.with_integral_rule(omega)?;
-        }
-        let pid = DpPid::new(gains, [f64::INFINITY; 3], self.h)?;
-        for (i, c) in self.current_n.iter().enumerate() {
-            if !c.is_finite() {
-                return Err(config_error(&format!("current_n[{i}]"), format!("must be finite, got {c}")));
-            }
-        }
+        let (rig, pid) = self.shared().build()?;
         let layout = ThrusterLayout::exam2018();
         let lag = if self.lag_s == 0.0 {
             None
@@ -473,24 +533,12 @@ impl ThrusterConfig {
             ));
         };
         let drive = ThrusterDrive::new(layout, self.allocator, lag)?;
-        for (i, v) in self.eta0.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(config_error(&format!("eta0[{i}]"), format!("must be finite, got {v}")));
-            }
-        }
-        let finite3 = |key: &str, v: &[f64; 3]| -> Result<(), DpError> {
-            match v.iter().position(|x| !x.is_finite()) {
-                Some(i) => Err(config_error(&format!("{key}[{i}]"), format!("must be finite, got {}", v[i]))),
-                None => Ok(()),
-            }
-        };
-        finite3("setpoint", &self.setpoint)?;
         let mut setpoints = self.setpoints.clone();
         for (k, sp) in setpoints.iter().enumerate() {
             if !(sp.time.is_finite() && sp.time >= 0.0) {
                 return Err(config_error(&format!("setpoints[{k}].time"), format!("must be ≥ 0 s, got {}", sp.time)));
             }
-            finite3(&format!("setpoints[{k}].setpoint"), &sp.setpoint)?;
+            finite_key(&format!("setpoints[{k}].setpoint"), &sp.setpoint)?;
         }
         setpoints.sort_by(|a, b| a.time.total_cmp(&b.time));
         if let Some(f) = self.failure {
@@ -995,10 +1043,20 @@ mod tests {
         assert!(calls > 10);
         let x = out.final_state;
         assert!(x[0].abs() < 0.1 && x[1].abs() < 0.1 && x[5].abs() < 1e-3, "{x}");
-        let bad = Config { periods_s: [150.0, 0.0, 120.0], ..Config::default() };
-        assert!(matches!(bad.build(), Err(DpError::Control(ControlError::NotPositive { .. }))));
-        let bad = Config { rig: "nope".into(), ..Config::default() };
-        assert!(matches!(bad.build(), Err(DpError::Model(_))));
+        // The keys it shares with ThrusterConfig are checked by the same code.
+        let key = |c: Config| match c.build() {
+            Err(DpError::Config { key, .. }) => key,
+            other => panic!("{other:?}"),
+        };
+        let d = Config::default();
+        assert_eq!(key(Config { periods_s: [150.0, 0.0, 120.0], ..d.clone() }), "periods_s[1]");
+        assert_eq!(key(Config { rig: "nope".into(), ..d.clone() }), "rig");
+        assert_eq!(key(Config { zeta: [1.0, -1.0, 1.0], ..d.clone() }), "zeta[1]");
+        assert_eq!(key(Config { tau_max: [1e6, f64::NAN, 1e9], ..d.clone() }), "tau_max[1]");
+        assert_eq!(key(Config { current_n: [0.0, 0.0, f64::INFINITY], ..d.clone() }), "current_n[2]");
+        assert_eq!(key(Config { eta0: [0.0, 0.0, 0.0, 0.0, f64::NAN, 0.0], ..d.clone() }), "eta0[4]");
+        assert_eq!(key(Config { duration: 0.1, ..d.clone() }), "duration");
+        assert_eq!(key(Config { thrust_depth_m: f64::NAN, ..d }), "thrust_depth_m");
         assert!(toml::from_str::<Config>("colour = 1").is_err());
     }
 
