@@ -4,8 +4,10 @@
 //! transformation, skew-symmetric matrices, angle wrapping, fixed-step
 //! integrators, the discretization of continuous linear models, the matrix
 //! checks (finite, symmetric, positive definite) every other crate validates its
-//! inputs with, and `trig`: `sin_cos` and `atan2` for hot loops, within a few
-//! ulp of libm.
+//! inputs with, `trig`: `sin_cos` and `atan2` for hot loops, within a few ulp
+//! of libm, with lane-wise forms that give the same bits, and
+//! `angle::Direction`, an angle with its unit vector, which the allocator
+//! hands to the thruster model.
 //!
 //! Conventions used throughout Keel:
 //! - SI units: metres, seconds, radians, newtons, kilograms.
