@@ -9,24 +9,29 @@ use keel_sim::dp::{AllocatorKind, Integrator, SetpointChange, ThrusterConfig};
 use nalgebra::{SVector, Vector3, Vector6};
 use std::hint::black_box;
 
-/// PD (keel-control) + pseudo-inverse allocation + extraction of n_i, α_i +
-/// thruster actuators (lag, rate limits) + Σ [F; r × F] + 6-DOF rig forward
-/// Euler at h = 0.02 s: `ThrusterDp::step` without the reference model.
-fn dp_closed_loop_step(c: &mut Criterion) {
-    let cfg = ThrusterConfig {
+/// The bench loop: pseudo-inverse, PD (no integral), no reference model,
+/// forward Euler at h = 0.02 s, holding a heading well away from 0 so the
+/// heading's sin/cos take keel-math's table-reduced path, as they do for most
+/// headings a DP vessel holds.
+fn bench_config() -> ThrusterConfig {
+    ThrusterConfig {
         allocator: AllocatorKind::PseudoInverse,
         integrator: Integrator::Euler,
         integral: false,
         reference: false,
         h: 0.02,
-        // A heading well away from 0 so the heading's sin/cos take the general
-        // (libm) path, as they do for most headings a DP vessel holds.
         setpoint: [0.0, 0.0, 0.7],
         eta0: [2.0, -1.0, 0.0, 0.0, 0.0, 0.75],
         duration: 1.0,
         ..ThrusterConfig::default()
-    };
-    let mut lp = cfg.build().unwrap();
+    }
+}
+
+/// PD (keel-control) + pseudo-inverse allocation + extraction of n_i, α_i +
+/// thruster actuators (lag, rate limits) + Σ [F; r × F] + 6-DOF rig forward
+/// Euler at h = 0.02 s: `ThrusterDp::step` without the reference model.
+fn dp_closed_loop_step(c: &mut Criterion) {
+    let mut lp = bench_config().build().unwrap();
     c.bench_function("dp_closed_loop_step", |b| b.iter(|| black_box(&mut lp).step().unwrap()));
 }
 
@@ -42,18 +47,7 @@ fn dp_closed_loop_step_manoeuvre(c: &mut Criterion) {
             setpoint: if k % 2 == 1 { [20.0, -20.0, 1.7] } else { [-20.0, 20.0, 0.7] },
         })
         .collect();
-    let cfg = ThrusterConfig {
-        allocator: AllocatorKind::PseudoInverse,
-        integrator: Integrator::Euler,
-        integral: false,
-        reference: false,
-        h: 0.02,
-        setpoint: [-20.0, 20.0, 0.7],
-        setpoints,
-        eta0: [2.0, -1.0, 0.0, 0.0, 0.0, 0.75],
-        duration: 1.0,
-        ..ThrusterConfig::default()
-    };
+    let cfg = ThrusterConfig { setpoint: [-20.0, 20.0, 0.7], setpoints, ..bench_config() };
     let mut lp = cfg.build().unwrap();
     c.bench_function("dp_closed_loop_step_manoeuvre", |b| b.iter(|| black_box(&mut lp).step().unwrap()));
 }
