@@ -12,6 +12,7 @@ use crate::error::{EstimationError, non_negative, positive};
 use crate::kalman::{Innovation, KalmanFilter};
 use keel_math::discretize::{Discrete, euler, euler_unchecked, exact};
 use keel_math::rotation::yaw3;
+use keel_math::validate::all_finite;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use serde::Deserialize;
 
@@ -249,9 +250,11 @@ impl InsGnss {
         if !psi.is_finite() {
             return Err(EstimationError::NonFinite { what: "psi".into(), value: psi });
         }
-        let u = ins_input(a_imu, psi, self.cfg.g);
-        let (x, p) = self.propagate(psi, &u);
-        if !(x.iter().all(|v| v.is_finite()) && p.iter().all(|v| v.is_finite())) {
+        // R(ψ) once for the input of eq. (10) and the propagation.
+        let r = yaw3(psi);
+        let u = a_imu + r.tr_mul(&Vector3::new(0.0, 0.0, self.cfg.g));
+        let (x, p) = self.propagate(&r, &u);
+        if !(all_finite(x.as_slice()) && all_finite(p.as_slice())) {
             return Err(EstimationError::NonFinite {
                 what: "a_imu or the predicted state".into(),
                 value: u.iter().copied().find(|v| !v.is_finite()).unwrap_or(f64::NAN),
@@ -265,9 +268,8 @@ impl InsGnss {
     /// `A_d = T A_d0 Tᵀ` etc.: 8 products of 3×3 matrices instead of two 9×9
     /// products — the same numbers as [`KalmanFilter::predict`] with
     /// [`Self::discrete_model`] (tested), at a fraction of the cost.
-    fn propagate(&self, psi: f64, u: &Vector3<f64>) -> (Vec9, Mat9) {
+    fn propagate(&self, r: &Matrix3<f64>, u: &Vector3<f64>) -> (Vec9, Mat9) {
         let k = &self.k;
-        let r = yaw3(psi);
         let x = self.kf.state();
         let p = self.kf.covariance();
         let (pp, pv, pb) = (x.fixed_rows::<3>(0), x.fixed_rows::<3>(3), x.fixed_rows::<3>(6));

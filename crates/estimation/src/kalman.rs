@@ -5,7 +5,7 @@
 
 use crate::error::EstimationError;
 use keel_math::discretize::Discrete;
-use keel_math::validate::{ensure_finite, ensure_positive_definite, ensure_positive_semidefinite};
+use keel_math::validate::{all_finite, ensure_finite, ensure_positive_definite, ensure_positive_semidefinite};
 use nalgebra::{Cholesky, SMatrix, SVector};
 
 /// What one measurement update found.
@@ -92,7 +92,7 @@ impl<const N: usize, const M: usize> KalmanFilter<N, M> {
         let mut p = d.qd;
         p.gemm(1.0, &ap, &d.ad.transpose(), 1.0);
         let p = (p + p.transpose()) * 0.5;
-        if !(x.iter().all(|v| v.is_finite()) && p.iter().all(|v| v.is_finite())) {
+        if !(all_finite(x.as_slice()) && all_finite(p.as_slice())) {
             return Err(if u.iter().any(|v| !v.is_finite()) {
                 first_non_finite(u, "u")
             } else if d.ad.iter().any(|v| !v.is_finite()) {
@@ -157,7 +157,7 @@ impl<const N: usize, const M: usize> KalmanFilter<N, M> {
         let p = ikc * self.p * ikc.transpose() + k * r * k.transpose();
         let p = (p + p.transpose()) * 0.5;
         let x = self.x + k * nu;
-        if !(x.iter().all(|v| v.is_finite()) && p.iter().all(|v| v.is_finite())) {
+        if !(all_finite(x.as_slice()) && all_finite(p.as_slice())) {
             return Err(EstimationError::SingularInnovation);
         }
         self.x = x;

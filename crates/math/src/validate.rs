@@ -24,6 +24,26 @@ pub fn ensure_finite<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
     Ok(())
 }
 
+/// Whether every entry of `v` is finite (no NaN, no ±∞), for a hot path's
+/// check of a state or covariance, e.g. the 90 entries of a 9-state filter
+/// step. Branch-free: it sums `vᵢ · 0` in four independent accumulators, which
+/// is ±0 for finite entries and NaN as soon as one is not (∞ · 0 = NaN), so
+/// the compiler packs it into SIMD and the result is exact — no overflow of a
+/// plain sum to fear.
+#[inline]
+pub fn all_finite(v: &[f64]) -> bool {
+    let chunks = v.chunks_exact(4);
+    let rest = chunks.remainder();
+    let mut acc = [0.0f64; 4];
+    for c in chunks {
+        for (a, x) in acc.iter_mut().zip(c) {
+            *a += x * 0.0;
+        }
+    }
+    let tail: f64 = rest.iter().map(|x| x * 0.0).sum();
+    ((acc[0] + acc[1]) + (acc[2] + acc[3])) + tail == 0.0
+}
+
 /// Checks that a square `m` is symmetric: every `|mᵢⱼ − mⱼᵢ| ≤ rel_tol · max|m|`.
 ///
 /// # Errors
@@ -130,5 +150,36 @@ mod tests {
         assert!(ensure_positive_semidefinite(&psd, "D").is_ok());
         assert!(ensure_positive_definite(&psd, "D").is_err());
         assert!(ensure_positive_semidefinite(&indef, "D").is_err());
+    }
+
+    proptest::proptest! {
+        /// `all_finite` agrees with the entry-by-entry test for every length
+        /// and position of a NaN or ±∞, and for the largest finite values (whose
+        /// plain sum would overflow).
+        #[test]
+        fn all_finite_is_the_entrywise_test(
+            v in proptest::collection::vec(-1e308f64..1e308, 0..40),
+            at in 0usize..40,
+            bad in 0u8..4,
+        ) {
+            let mut v = v;
+            if let (Some(x), true) = (v.get_mut(at), bad > 0) {
+                *x = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][usize::from(bad - 1)];
+            }
+            proptest::prop_assert_eq!(all_finite(&v), v.iter().all(|x| x.is_finite()));
+        }
+    }
+
+    #[test]
+    fn all_finite_edges() {
+        assert!(all_finite(&[]));
+        assert!(all_finite(&[f64::MAX; 9]));
+        assert!(all_finite(&[-0.0, 5e-324, f64::MIN]));
+        let mut v = [1.0; 90];
+        v[89] = f64::NAN;
+        assert!(!all_finite(&v));
+        v[89] = 1.0;
+        v[3] = f64::NEG_INFINITY;
+        assert!(!all_finite(&v));
     }
 }

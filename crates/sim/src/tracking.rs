@@ -25,7 +25,7 @@
 use crate::{Recorder, Runner, SimError};
 use keel_control::{heading::HeadingPd, speed::SurgeSpeed};
 use keel_guidance::{ConstantBearing, GuidanceError, OffsetAim, OffsetFrame, RangeBearing, course};
-use keel_math::{integrate::rk4_step, ssa};
+use keel_math::{integrate::rk4_step, ssa, validate::all_finite};
 use keel_models::ship::{Nomoto, Surge};
 use nalgebra::{SVector, Vector2};
 use serde::{Deserialize, Serialize};
@@ -376,7 +376,7 @@ pub fn simulate_with(
         if failure.is_some() {
             return;
         }
-        if x.iter().any(|v| !v.is_finite()) {
+        if !all_finite(x.as_slice()) {
             failure = Some(TrackingError::Diverged(t));
             return;
         }
@@ -452,7 +452,7 @@ pub fn simulate_with(
         return Err(e);
     }
     let t_end = runner.duration();
-    if x_end.iter().any(|v| !v.is_finite()) {
+    if !all_finite(x_end.as_slice()) {
         return Err(TrackingError::Diverged(t_end));
     }
     let summary = summarize(cfg, &rec, &x_end, t_end, v_c);
