@@ -23,6 +23,7 @@
 //! `|f|² + u − 1` (at most 1e-9 on return), which the caller projects away.
 
 use crate::MAX_THRUSTERS;
+use keel_math::validate::all_finite;
 use nalgebra::{Cholesky, Const, Matrix2, Matrix3, Matrix3x2, Vector2, Vector3};
 
 /// Iteration cap; most demands converge in 8–15.
@@ -260,7 +261,7 @@ impl Ipm {
                 };
             }
         }
-        let finite = d.nu.iter().chain(d.sp.iter()).chain(d.sm.iter()).all(|v| v.is_finite());
+        let finite = all_finite(d.nu.as_slice()) && all_finite(d.sp.as_slice()) && all_finite(d.sm.as_slice());
         finite.then_some(d)
     }
 
