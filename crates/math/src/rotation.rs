@@ -41,9 +41,12 @@ pub fn yaw2(psi: f64) -> Matrix2<f64> {
 /// Properties: orthonormal with det = +1; `rzyx(0, 0, ψ) = yaw3(ψ)`.
 #[doc(alias = "Rzyx")]
 pub fn rzyx(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
-    let (sphi, cphi) = sin_cos(phi);
-    let (sth, cth) = sin_cos(theta);
-    let (spsi, cpsi) = sin_cos(psi);
+    rzyx_of(sin_cos(phi), sin_cos(theta), sin_cos(psi))
+}
+
+/// [`rzyx`] from the `(sin, cos)` of φ, θ, ψ.
+#[inline]
+fn rzyx_of((sphi, cphi): (f64, f64), (sth, cth): (f64, f64), (spsi, cpsi): (f64, f64)) -> Matrix3<f64> {
     Matrix3::new(
         cpsi * cth,
         -spsi * cphi + cpsi * sth * sphi,
@@ -71,31 +74,46 @@ pub fn rzyx(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
 /// [`MathError::NonFinite`] for a NaN or infinite angle.
 #[doc(alias = "Tzyx")]
 pub fn tzyx(phi: f64, theta: f64) -> Result<Matrix3<f64>, MathError> {
-    for (what, v) in [("phi", phi), ("theta", theta)] {
-        if !v.is_finite() {
-            return Err(MathError::NonFinite { what: what.into(), value: v });
-        }
+    ensure_finite_angles(&[("phi", phi), ("theta", theta)])?;
+    tzyx_of(sin_cos(phi), sin_cos(theta), theta)
+}
+
+/// The angles that must be finite, in order, or the first that is not.
+#[inline]
+fn ensure_finite_angles(angles: &[(&str, f64)]) -> Result<(), MathError> {
+    match angles.iter().find(|(_, v)| !v.is_finite()) {
+        Some(&(what, value)) => Err(MathError::NonFinite { what: what.into(), value }),
+        None => Ok(()),
     }
-    let cth = theta.cos();
+}
+
+/// [`tzyx`] from the `(sin, cos)` of φ and θ (`theta` for the error):
+/// `tan θ = sin θ / cos θ`, after the gimbal-lock check on `cos θ`.
+#[inline]
+fn tzyx_of((sphi, cphi): (f64, f64), (sth, cth): (f64, f64), theta: f64) -> Result<Matrix3<f64>, MathError> {
     // cos(π/2 − margin) = sin(margin): this also catches θ = ±π/2 + 2kπ.
     if cth.abs() < GIMBAL_MARGIN.sin() {
         return Err(MathError::GimbalLock { theta, margin: GIMBAL_MARGIN });
     }
-    let (sphi, cphi) = sin_cos(phi);
-    let tth = theta.tan();
-    Ok(Matrix3::new(1.0, sphi * tth, cphi * tth, 0.0, cphi, -sphi, 0.0, sphi / cth, cphi / cth))
+    let (tth, inv_cth) = (sth / cth, 1.0 / cth);
+    Ok(Matrix3::new(1.0, sphi * tth, cphi * tth, 0.0, cphi, -sphi, 0.0, sphi * inv_cth, cphi * inv_cth))
 }
 
 /// The 6-DOF kinematic transformation `J(η) = diag(R_b^n(Θ), T(Θ))` of
 /// eq. (33), `η̇ = J(η) ν`, with `η = [x, y, z, φ, θ, ψ]` (m, rad) in NED and
 /// `ν = [u, v, w, p, q, r]` (m/s, rad/s) in body.
 ///
+/// One `sin_cos` per angle serves both blocks (`tan θ = sin θ / cos θ`).
+///
 /// # Errors
-/// As [`tzyx`]: near θ = ±90° or for a non-finite attitude.
+/// As [`tzyx`]: near θ = ±90° or for a non-finite attitude (here ψ too).
 #[doc(alias = "eulerang")]
 pub fn jzyx(eta: &Vector6<f64>) -> Result<Matrix6<f64>, MathError> {
-    let t = tzyx(eta[3], eta[4])?;
-    let r = rzyx(eta[3], eta[4], eta[5]);
+    ensure_finite_angles(&[("phi", eta[3]), ("theta", eta[4]), ("psi", eta[5])])?;
+    // One sin/cos per angle serves both blocks.
+    let (phi, theta, psi) = (sin_cos(eta[3]), sin_cos(eta[4]), sin_cos(eta[5]));
+    let t = tzyx_of(phi, theta, eta[4])?;
+    let r = rzyx_of(phi, theta, psi);
     let mut j = Matrix6::zeros();
     j.fixed_view_mut::<3, 3>(0, 0).copy_from(&r);
     j.fixed_view_mut::<3, 3>(3, 3).copy_from(&t);
@@ -115,6 +133,18 @@ mod tests {
     }
 
     proptest! {
+        #[test]
+        fn tzyx_is_the_libm_formula(phi in angle(), theta in -1.5f64..1.5) {
+            // T with tan θ and 1/cos θ from libm, entry by entry.
+            let (s, c, t, ct) = (phi.sin(), phi.cos(), theta.tan(), theta.cos());
+            let want = Matrix3::new(1.0, s * t, c * t, 0.0, c, -s, 0.0, s / ct, c / ct);
+            let got = tzyx(phi, theta).unwrap();
+            prop_assert!((got - want).amax() <= 1e-14 * want.amax(), "{got} vs {want}");
+            let j = jzyx(&Vector6::new(1.0, 2.0, 3.0, phi, theta, 0.4)).unwrap();
+            prop_assert_eq!(j.fixed_view::<3, 3>(3, 3).into_owned(), got);
+            prop_assert_eq!(j.fixed_view::<3, 3>(0, 0).into_owned(), rzyx(phi, theta, 0.4));
+        }
+
         #[test]
         fn rzyx_orthonormal_det_one(phi in angle(), theta in angle(), psi in angle()) {
             let r = rzyx(phi, theta, psi);
@@ -154,6 +184,10 @@ mod tests {
         assert!(matches!(tzyx(0.1, FRAC_PI_2 + 2.0 * std::f64::consts::PI), Err(MathError::GimbalLock { .. })));
         assert!(tzyx(0.1, FRAC_PI_2 - 0.01).is_ok());
         assert!(matches!(tzyx(f64::NAN, 0.0), Err(MathError::NonFinite { .. })));
+        // J also refuses a NaN heading, which would otherwise fill R with NaN.
+        let e = jzyx(&Vector6::new(0.0, 0.0, 0.0, 0.1, 0.2, f64::NAN)).unwrap_err();
+        assert!(matches!(e, MathError::NonFinite { ref what, .. } if what == "psi"), "{e:?}");
+        assert!(matches!(jzyx(&Vector6::new(0.0, 0.0, 0.0, 0.1, FRAC_PI_2, 0.0)), Err(MathError::GimbalLock { .. })));
     }
 
     #[test]
