@@ -218,9 +218,8 @@ impl PseudoInverse {
         // The forces first, then their polar forms four at a time (padded
         // with a unit vector), then the commands.
         for start in (0..self.len).step_by(LANES) {
-            let forces: [Vector2<f64>; LANES] = std::array::from_fn(|k| match self.blocks.get(start + k) {
-                Some(b) if start + k < self.len => b * tau3,
-                _ => Vector2::new(1.0, 0.0),
+            let forces: [Vector2<f64>; LANES] = std::array::from_fn(|k| {
+                if start + k < self.len { self.blocks[start + k] * tau3 } else { Vector2::new(1.0, 0.0) }
             });
             let polar = Direction::polar_lanes(&forces.map(|f| f.x), &forces.map(|f| f.y));
             for k in 0..LANES.min(self.len - start) {

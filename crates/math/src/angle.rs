@@ -107,11 +107,7 @@ impl Direction {
         }
         let r = s.map(f64::sqrt);
         let a = atan2_lanes(y, x);
-        std::array::from_fn(|i| {
-            // As in `of_normalized`: only +π needs wrapping.
-            let angle = if a[i] >= PI { -PI } else { a[i] };
-            Some((r[i], Self { angle, along: Vector2::new(x[i], y[i]), length: r[i] }))
-        })
+        std::array::from_fn(|i| Some((r[i], Self::of_parts(x[i], y[i], r[i], a[i]))))
     }
 
     /// [`polar`](Self::polar) where `x² + y²` under- or overflows (or is
@@ -129,7 +125,12 @@ impl Direction {
     /// The direction of `(x, y)` of known length `r > 0`; normalized lazily.
     #[inline]
     fn of_normalized(x: f64, y: f64, r: f64) -> Self {
-        let a = atan2(y, x);
+        Self::of_parts(x, y, r, atan2(y, x))
+    }
+
+    /// The direction of `(x, y)` of length `r > 0` and angle `a = atan2(y, x)`.
+    #[inline]
+    fn of_parts(x: f64, y: f64, r: f64, a: f64) -> Self {
         // atan2 gives [-π, π]; only +π (y = +0, x < 0) needs wrapping.
         let angle = if a >= PI { -PI } else { a };
         Self { angle, along: Vector2::new(x, y), length: r }

@@ -373,10 +373,7 @@ impl ThrusterActuator {
     /// unchanged.
     #[inline]
     pub fn step(&mut self, n_cmd: f64, alpha_cmd: f64, dt: f64) -> Result<(f64, f64), ThrusterError> {
-        self.advance(n_cmd, ssa(alpha_cmd), dt, |wrapped| {
-            let (s, c) = sin_cos(wrapped);
-            Vector2::new(c, s)
-        })
+        self.advance(n_cmd, ssa(alpha_cmd), dt, unit)
     }
 
     /// [`step`](Self::step) towards a command angle given as a [`Direction`],
@@ -429,12 +426,18 @@ impl ThrusterActuator {
                 }
             } else {
                 self.alpha = ssa(self.alpha + da_max.copysign(turn));
-                let (s, c) = sin_cos(self.alpha);
-                self.dir = Vector2::new(c, s);
+                self.dir = unit(self.alpha);
             }
         }
         Ok((self.n, self.alpha))
     }
+}
+
+/// `(cos α, sin α)` by keel-math's `sin_cos`.
+#[inline]
+fn unit(alpha: f64) -> Vector2<f64> {
+    let (s, c) = sin_cos(alpha);
+    Vector2::new(c, s)
 }
 
 #[cfg(test)]

@@ -724,7 +724,6 @@ impl ThrusterDrive {
     /// [`DpError::Thruster`] for a non-positive `dt`.
     pub fn apply(&mut self, tau3: &Vector3<f64>, dt: f64) -> Result<Vector6<f64>, DpError> {
         // The commands land in `out`; `map[j]` is the layout index of command `j`.
-        let identity = IDENTITY_MAP;
         let map = match &mut self.allocator {
             Allocator::Pinv { alloc, map } => {
                 alloc.allocate_into(tau3, &mut self.out)?;
@@ -732,7 +731,7 @@ impl ThrusterDrive {
             }
             Allocator::Constrained(c) => {
                 self.out = c.solve(tau3)?.commands;
-                &identity
+                &IDENTITY_MAP
             }
         };
         let mut tau6 = Vector6::zeros();
