@@ -53,3 +53,13 @@ pub enum CapabilityError {
     #[error("shards: {0}")]
     Shard(String),
 }
+
+impl CapabilityError {
+    /// The refused input, when the error is one.
+    pub fn invalid(&self) -> Option<&InvalidInput> {
+        match self {
+            Self::Invalid(i) => Some(i),
+            _ => None,
+        }
+    }
+}

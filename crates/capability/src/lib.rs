@@ -17,6 +17,9 @@
 //!   ([`Capability::rose`]), utilisation ([`Capability::utilisation`]);
 //!   [`FailureCase`] for intact, single thrusters and named groups;
 //!   [`envelope`] for the worst case.
+//! - [`dynamic`]: the time-domain search of ST-0111 Level 3 over a
+//!   closed-loop [`dynamic::Trial`] (keel-sim provides one), by bisection
+//!   per direction with acceptance criteria over seeds.
 //! - [`shard`]: disjoint parts of a job and their merge.
 //! - [`vessel`]: the exam rig's wind, current and wave-drift loads, with the
 //!   source of every coefficient.
@@ -47,6 +50,7 @@
 
 mod analysis;
 mod curve;
+pub mod dynamic;
 mod error;
 mod loads;
 pub mod shard;
