@@ -14,6 +14,8 @@
 use crate::config::{ConfigError, ConfigFile, parse_or_default};
 use crate::error::Error;
 use crate::plot::Figure;
+use crate::report::{Outcome, Section, ShownFigure};
+use crate::scenario::Summary;
 use keel_capability::shard::{self, Part, Shard};
 use keel_capability::vessel::RigLoads;
 use keel_capability::{
@@ -221,6 +223,61 @@ pub fn run(req: &Request) -> Result<String, Error> {
     Ok(summary(&cases, &out, start.elapsed().as_secs_f64()))
 }
 
+/// The capability section of `cargo xtask report`: the default job (the exam
+/// rig, 10° steps, intact and every single-thruster failure, the ST-0111
+/// Level 1 curve) computed and its JSON, CSV and figures written under
+/// `root/capability/`. A failure becomes the section's one-line error.
+pub fn report_section(root: &Path) -> Section {
+    let rel = PathBuf::from("capability");
+    let about = "Quasi-static DP capability of the exam rig (DNV-ST-0111 Levels 1 and 2): per environment \
+                 direction, the largest mean wind on the Level 1 curve (with its sea state and current, \
+                 co-linear) whose mean load the four azimuths balance, intact and after each single thruster \
+                 failure; and the thrust utilisation at 15 m/s."
+        .to_string();
+    let outcome = (|| -> Result<Outcome, Error> {
+        let req = Request {
+            config: None,
+            level: "static".into(),
+            step: None,
+            out: None,
+            json: false,
+            shard: None,
+            merge: Vec::new(),
+        };
+        let job = build(&req)?;
+        let part = shard::compute(&job.analysis, &job.cases, &job.directions, Shard::WHOLE)
+            .map_err(|e| Error::run("capability", e))?;
+        let cases = shard::merge(&[part]).map_err(|e| Error::run("capability", e))?;
+        let figures = [rose_figure(&cases), utilisation_rose(&job)?];
+        let dir = root.join(&rel);
+        std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+        let mut csv_files = Vec::new();
+        for (name, text) in [("capability.json", to_json(&cases) + "\n"), ("capability.csv", to_csv(&cases))] {
+            let path = dir.join(name);
+            std::fs::write(&path, text).map_err(|e| Error::io(&path, e))?;
+            csv_files.push(rel.join(name).display().to_string());
+        }
+        let shown = figures.iter().map(|f| ShownFigure::render(f, root, &rel)).collect::<Result<Vec<_>, _>>()?;
+        let mut summary = Vec::new();
+        for c in &cases {
+            if let Some(w) = c.directions.iter().min_by(|a, b| a.wind_mps.total_cmp(&b.wind_mps)) {
+                summary.push(Summary {
+                    name: format!("{}: lowest limiting wind (from {}°)", c.case, w.direction_deg),
+                    value: w.wind_mps,
+                    unit: "m/s".into(),
+                });
+                summary.push(Summary {
+                    name: format!("{}: DP capability number there", c.case),
+                    value: f64::from(w.beaufort),
+                    unit: "-".into(),
+                });
+            }
+        }
+        Ok(Outcome::Ran { summary, figures: shown, csv: csv_files })
+    })();
+    Section { name: "capability".into(), about, outcome: outcome.unwrap_or_else(|e| Outcome::Failed(e.to_string())) }
+}
+
 /// Thrust utilisation per thruster against direction at `utilisation_wind`, intact.
 fn utilisation_rose(job: &Job) -> Result<Figure, Error> {
     let level: EnvironmentLevel = job.analysis.curve().at(job.utilisation_wind);
@@ -411,4 +468,32 @@ fn write_dir_atomically(out: &Path, files: &[(&str, Vec<u8>)], figures: &[Figure
         let _ = std::fs::remove_dir_all(&tmp);
     }
     result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_report_section_writes_the_default_rose_and_summarises_every_case() {
+        let dir = tempfile::tempdir().unwrap();
+        let section = report_section(dir.path());
+        let Outcome::Ran { summary, figures, csv } = section.outcome else {
+            panic!("capability section did not run: {:?}", section.outcome);
+        };
+        assert_eq!(figures.len(), 2, "rose and utilisation");
+        assert!(figures.iter().all(|f| !f.png_base64.is_empty() && dir.path().join(&f.png).is_file()));
+        assert_eq!(csv, ["capability/capability.json", "capability/capability.csv"]);
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.path().join("capability/capability.json")).unwrap())
+                .unwrap();
+        assert_eq!(json["cases"].as_array().map(Vec::len), Some(5), "intact and four single failures");
+        // Two lines per case; losing a thruster never raises the lowest limit.
+        assert_eq!(summary.len(), 10);
+        let intact = summary[0].value;
+        assert!(intact > 0.0);
+        for pair in summary[2..].chunks(2) {
+            assert!(pair[0].value <= intact + 1e-9, "{}: {} above intact {intact}", pair[0].name, pair[0].value);
+        }
+    }
 }

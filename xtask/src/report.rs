@@ -171,7 +171,8 @@ pub fn report(out: Option<&Path>) -> Result<Written, Error> {
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     let reports = run_checks()?;
     let cards: Vec<CheckCard> = reports.clone().into_par_iter().map(|r| CheckCard::render(r, &dir)).collect();
-    let sections: Vec<Section> = scenario::registry().iter().map(|s| run_scenario(*s, &dir)).collect();
+    let mut sections: Vec<Section> = scenario::registry().iter().map(|s| run_scenario(*s, &dir)).collect();
+    sections.push(crate::capability::report_section(&dir));
     let html = dir.join("report.html");
     let markdown = dir.join("report.md");
     std::fs::write(&html, to_html(&cards, &sections)).map_err(|e| Error::io(&html, e))?;
