@@ -253,11 +253,21 @@ impl WaveLoads {
 
     /// The loads at the current time, then advances the clock by `dt`.
     /// Allocation-free; O(N) multiply-adds.
+    ///
+    /// The loops run under the widest instruction set the CPU has (AVX2 on
+    /// x86-64 v3 machines, by pulp's runtime dispatch), with the same
+    /// operations in the same order as the portable build: the lanes of each
+    /// sum are explicit, so the result is bit-identical on every machine.
     pub fn step(&mut self) -> WaveLoad {
-        self.fill_w();
-        let load = self.sums();
-        self.advance();
-        load
+        pulp::Arch::new().dispatch(
+            #[inline(always)]
+            || {
+                self.fill_w();
+                let load = self.sums();
+                self.advance();
+                load
+            },
+        )
     }
 
     /// First-order wave-frequency motions `Σ Re{ξ_i w_k}` (m, rad) at the
@@ -307,6 +317,7 @@ impl WaveLoads {
     }
 
     /// `w_k = (a_k e^{iφ'_k}) e^{iω_k t}`.
+    #[inline(always)]
     fn fill_w(&mut self) {
         let n = self.omega.len();
         let (gr, gi, zr, zi) = (&self.g_re[..n], &self.g_im[..n], &self.z_re[..n], &self.z_im[..n]);
@@ -319,6 +330,7 @@ impl WaveLoads {
 
     /// `e^{iω_k t} ← e^{iω_k t} e^{iω_k Δt}`, renormalised to unit modulus by
     /// one Newton step `z (3 − |z|²)/2`.
+    #[inline(always)]
     fn advance(&mut self) {
         let n = self.omega.len();
         let (rr, ri) = (&self.rot_re[..n], &self.rot_im[..n]);
@@ -333,6 +345,7 @@ impl WaveLoads {
         self.t += self.dt;
     }
 
+    #[inline(always)]
     fn sums(&self) -> WaveLoad {
         let n = self.omega.len();
         let (q_re, q_im) = (sum(&self.w_re), sum(&self.w_im));
@@ -359,8 +372,9 @@ fn wamit_invalid(e: keel_models::wamit::WamitError) -> EnvironmentError {
 
 /// Lanes of the chunked sums: four independent accumulators let the compiler
 /// keep them in SIMD registers without reassociating a single sum.
-const LANES: usize = 4;
+const LANES: usize = 8;
 
+#[inline(always)]
 fn sum(x: &[f64]) -> f64 {
     let mut acc = [0.0; LANES];
     let chunks = x.chunks_exact(LANES);
@@ -379,6 +393,7 @@ fn dot_re(a_re: &[f64], a_im: &[f64], w_re: &[f64], w_im: &[f64]) -> f64 {
 }
 
 /// `(Σ Re{X w}, Σ D Re w, Σ D Im w)`; `d` may be empty (then the last two are 0).
+#[inline(always)]
 fn dof_sums(x_re: &[f64], x_im: &[f64], d: &[f64], w_re: &[f64], w_im: &[f64]) -> (f64, f64, f64) {
     let n = x_re.len().min(x_im.len()).min(w_re.len()).min(w_im.len());
     let (x_re, x_im, w_re, w_im) = (&x_re[..n], &x_im[..n], &w_re[..n], &w_im[..n]);
