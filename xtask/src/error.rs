@@ -7,9 +7,15 @@ use crate::plot::PlotError;
 /// What can stop `sim` or `report`.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// The scenario exists on the command line but is not wired in yet.
-    #[error("scenario `{0}` is not built yet (keel_sim::{0} is being written); nothing was run")]
-    NotBuilt(String),
+    /// No registered scenario has this name (the command line already
+    /// restricts names to the registry; this is for callers of `scenario::sim`).
+    #[error("no scenario named `{name}`; known: {known}")]
+    UnknownScenario {
+        /// The name asked for.
+        name: String,
+        /// The registered names, comma-separated.
+        known: String,
+    },
     /// A bad configuration file.
     #[error(transparent)]
     Config(#[from] ConfigError),

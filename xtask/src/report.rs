@@ -17,7 +17,8 @@ use crate::checks::{self, Report, Verdict, counts_line};
 use crate::error::Error;
 use crate::plot::Figure;
 use crate::progress::Progress;
-use crate::scenario::{self, Scenario, Summary, fmt_value};
+use crate::scenario::{self, Scenario, Summary};
+use crate::term::fmt_num;
 use base64::Engine as _;
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -84,8 +85,6 @@ impl CheckCard {
 /// What became of one scenario.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Outcome {
-    /// Not wired in yet.
-    NotBuilt,
     /// It ran but failed; the error as one line.
     Failed(String),
     /// It ran.
@@ -141,9 +140,6 @@ pub fn run_checks() -> Result<Vec<Report>, Error> {
 /// Runs one scenario with its defaults and writes its files under `root/scenarios/<name>/`.
 fn run_scenario(s: &dyn Scenario, root: &Path) -> Section {
     let section = |outcome| Section { name: s.name().into(), about: s.about().into(), outcome };
-    if !s.available() {
-        return section(Outcome::NotBuilt);
-    }
     let progress = Progress::new(s.name(), 0);
     let result = s.run(None, &progress);
     progress.finish();
@@ -183,7 +179,6 @@ pub fn report(out: Option<&Path>) -> Result<Written, Error> {
     println!("{}", counts_line(&reports));
     for s in &sections {
         match &s.outcome {
-            Outcome::NotBuilt => println!("scenario {}: not built yet, left out", s.name),
             Outcome::Failed(e) => println!("scenario {}: FAILED: {e}", s.name),
             Outcome::Ran { figures, .. } => println!("scenario {}: {} figure(s)", s.name, figures.len()),
         }
@@ -305,7 +300,7 @@ fn evidence_table_html(r: &Report) -> String {
             h,
             "<tr><td class=\"k\">{}</td><td class=\"n\">{}</td><td>{}</td></tr>",
             esc(k),
-            esc(&fmt_value(*v)),
+            esc(&fmt_num(*v)),
             unit_of(k)
         );
     }
@@ -403,9 +398,6 @@ pub fn to_html(cards: &[CheckCard], sections: &[Section]) -> String {
             n = esc(&s.name)
         );
         match &s.outcome {
-            Outcome::NotBuilt => {
-                let _ = writeln!(h, "<p class=\"note\">Not built yet: no figures.</p>");
-            }
             Outcome::Failed(e) => {
                 let _ = writeln!(h, "<p>{} {}</p>", badge(Verdict::Fails), esc(e));
             }
@@ -418,7 +410,7 @@ pub fn to_html(cards: &[CheckCard], sections: &[Section]) -> String {
                             h,
                             "<tr><td>{}</td><td class=\"n\">{}</td><td>{}</td></tr>",
                             esc(&x.name),
-                            esc(&fmt_value(x.value)),
+                            esc(&fmt_num(x.value)),
                             esc(&x.unit)
                         );
                     }
@@ -482,7 +474,7 @@ pub fn to_markdown(cards: &[CheckCard], sections: &[Section]) -> String {
         if !r.evidence.is_empty() {
             let _ = writeln!(m, "<details><summary>Evidence</summary>\n\n| name | value | unit |\n|---|---:|---|");
             for (k, v) in &r.evidence {
-                let _ = writeln!(m, "| `{}` | {} | {} |", k, fmt_value(*v), unit_of(k));
+                let _ = writeln!(m, "| `{}` | {} | {} |", k, fmt_num(*v), unit_of(k));
             }
             let _ = writeln!(m, "\n</details>\n");
         }
@@ -491,9 +483,6 @@ pub fn to_markdown(cards: &[CheckCard], sections: &[Section]) -> String {
     for s in sections {
         let _ = writeln!(m, "### {}\n\n{}\n", s.name, s.about);
         match &s.outcome {
-            Outcome::NotBuilt => {
-                let _ = writeln!(m, "_Not built yet: no figures._\n");
-            }
             Outcome::Failed(e) => {
                 let _ = writeln!(m, "**fails:** {e}\n");
             }
@@ -501,7 +490,7 @@ pub fn to_markdown(cards: &[CheckCard], sections: &[Section]) -> String {
                 if !summary.is_empty() {
                     let _ = writeln!(m, "| Summary | Value | Unit |\n|---|---|---|");
                     for x in summary {
-                        let _ = writeln!(m, "| {} | {} | {} |", cell(&x.name), fmt_value(x.value), cell(&x.unit));
+                        let _ = writeln!(m, "| {} | {} | {} |", cell(&x.name), fmt_num(x.value), cell(&x.unit));
                     }
                     let _ = writeln!(m);
                 }
@@ -542,11 +531,8 @@ mod tests {
     }
 
     fn toy_sections(root: &Path) -> Vec<Section> {
-        // The toy plus the scenarios not built yet (running the real ones is
-        // the scenarios' own tests' job, and too slow here).
-        let mut s = vec![run_scenario(&Toy, root)];
-        s.extend(scenario::registry().iter().filter(|s| !s.available()).map(|s| run_scenario(*s, root)));
-        s
+        // The toy only: running the real scenarios is their own tests' job, and too slow here.
+        vec![run_scenario(&Toy, root)]
     }
 
     /// The fake reports as cards; the first check carries one small figure, rendered into `root`.
@@ -590,10 +576,6 @@ mod tests {
             &html[at..at + html[at..].find("</article>").unwrap()]
         };
         assert!(card("1b").contains("Keel's correct result") && !card("1a").contains("Keel's correct result"));
-        assert_eq!(
-            html.matches("Not built yet").count(),
-            scenario::registry().iter().filter(|s| !s.available()).count()
-        );
     }
 
     #[test]

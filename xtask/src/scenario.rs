@@ -78,10 +78,6 @@ pub trait Scenario: Sync {
     fn name(&self) -> &'static str;
     /// One line saying what it simulates.
     fn about(&self) -> &'static str;
-    /// Whether it is wired in (every registered scenario is).
-    fn available(&self) -> bool {
-        true
-    }
     /// Runs with the given config (`None`: the defaults, i.e. the exam's
     /// setting), reporting progress in whatever unit suits (steps, runs), and
     /// streams the signals as CSV (header `name [unit]`, one row per
@@ -154,17 +150,12 @@ pub fn write_outputs(out: &ScenarioOutput, dir: &Path) -> Result<Written, Error>
     Ok(Written { csv, figures })
 }
 
-/// A number for a person: four significant-ish digits, scientific when tiny or huge.
-pub fn fmt_value(v: f64) -> String {
-    if v == 0.0 || (1e-3..1e5).contains(&v.abs()) { format!("{v:.4}") } else { format!("{v:.3e}") }
-}
-
 /// The summary as aligned text lines.
 pub fn summary_table(summary: &[Summary]) -> String {
     let w = summary.iter().map(|s| s.name.chars().count()).max().unwrap_or(0);
     let mut s = String::new();
     for row in summary {
-        let _ = writeln!(s, "  {:<w$}  {:>12} {}", row.name, fmt_value(row.value), row.unit);
+        let _ = writeln!(s, "  {:<w$}  {:>12} {}", row.name, crate::term::fmt_num(row.value), row.unit);
     }
     s
 }
@@ -174,10 +165,9 @@ pub fn summary_table(summary: &[Summary]) -> String {
 /// `out/sim/NAME/`), then renders the figures and prints the summary.
 ///
 /// # Errors
-/// Any [`Error`]; an unknown name is [`Error::NotBuilt`]-like (the command line
-/// already restricts names to the registry).
+/// Any [`Error`]; a name that is not registered is [`Error::UnknownScenario`].
 pub fn sim(name: &str, config: Option<&Path>, out: Option<&Path>, recording: Recording) -> Result<Written, Error> {
-    let scenario = find(name).ok_or_else(|| Error::NotBuilt(name.into()))?;
+    let scenario = find(name).ok_or_else(|| Error::UnknownScenario { name: name.into(), known: names().join(", ") })?;
     run_and_write(scenario, config, out, recording)
 }
 
@@ -380,10 +370,12 @@ pub(crate) mod tests {
     #[test]
     fn the_registry_lists_the_three_scenarios() {
         assert_eq!(names(), ["dp", "ins", "tracking"]);
-        assert!(registry().iter().all(|s| s.available()));
         assert_eq!(find("ins").map(|s| s.name()), Some("ins"));
         assert!(find("nope").is_none());
         let e = sim("nope", None, Some(Path::new("/nonexistent")), Recording::default()).unwrap_err();
-        assert!(matches!(e, Error::NotBuilt(_)));
+        assert!(
+            matches!(&e, Error::UnknownScenario { name, known } if name == "nope" && known == "dp, ins, tracking"),
+            "{e}"
+        );
     }
 }

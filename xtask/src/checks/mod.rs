@@ -103,6 +103,21 @@ impl Outcome {
         Ok(self)
     }
 
+    /// [`Outcome::keel_from`], with `text` for the words in the sentence that are
+    /// not numbers (see [`prose::render_with_text`]).
+    ///
+    /// # Errors
+    /// [`ProseError`] if the template names something that is none of these.
+    pub fn keel_from_text(
+        mut self,
+        template: &str,
+        extra: &[(&str, f64)],
+        text: &[(&str, &str)],
+    ) -> Result<Self, ProseError> {
+        self.keel = prose::render_with_text(template, &self.evidence, extra, text)?;
+        Ok(self)
+    }
+
     /// Adds a figure.
     pub fn figure(mut self, figure: Figure) -> Self {
         self.figures.push(figure);

@@ -8,8 +8,7 @@ use keel_math::integrate::rk4_step;
 use keel_math::ssa;
 use keel_math::{rotation::yaw3, skew::skew};
 use keel_sim::ins::{HeadingSource, InsRun, InsSample, InsScenario, Outlier, Trajectory};
-use nalgebra::Vector3;
-use nalgebra::{Cholesky, Matrix3, SMatrix, Vector2};
+use nalgebra::{Cholesky, Matrix3, SMatrix, Vector2, Vector3};
 use rand::{RngExt, SeedableRng, rngs::StdRng};
 
 pub fn checks() -> Vec<Check> {
@@ -43,6 +42,9 @@ impl Smooth {
     }
 }
 
+/// Samples along 1f's random trajectory, 0.5 s apart.
+const SAMPLES_1F: usize = 400;
+
 /// 1f: differentiate vⁿ = R(ψ)vᵇ numerically along a random smooth trajectory
 /// and hold eq. (22) against it; a sign-flipped S(r) and the S-free form are the
 /// control cases that the same comparison must reject.
@@ -57,7 +59,7 @@ fn check_1f() -> CheckResult {
 
     let h = 1e-4;
     let (mut err_ok, mut err_sign, mut err_no_s, mut scale) = (0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64);
-    for k in 0..400 {
+    for k in 0..SAMPLES_1F {
         let t = 0.5 * k as f64;
         let fd = (v_n(t + h) - v_n(t - h)) / (2.0 * h);
         let r = psi.rate(t);
@@ -71,20 +73,17 @@ fn check_1f() -> CheckResult {
     let (rel_ok, rel_sign, rel_no_s) = (err_ok / scale, err_sign / scale, err_no_s / scale);
     let confirmed = rel_ok < 1e-6 && rel_sign > 1e-2 && rel_no_s > 1e-2;
     let verdict = if confirmed { Verdict::Agrees } else { Verdict::Fails };
-    let outcome = Outcome::new(
-        verdict,
-        "v_n' = R(psi)(v_b' + S(r) v_b), S(r) = [[0,-r,0],[r,0,0],[0,0,0]]",
-        format!(
-            "confirmed by central differences of v_n = R(psi) v_b along a random trajectory (400 samples): \
-             max relative error {rel_ok:.1e}; the wrong sign of S(r) is off by {:.0} % and dropping S(r) by {:.0} %",
-            100.0 * rel_sign,
-            100.0 * rel_no_s
-        ),
-    )
-    .with("max_rel_error_eq22", rel_ok)
-    .with("control_sign_flipped_rel_error", rel_sign)
-    .with("control_without_S_rel_error", rel_no_s)
-    .with("max_accel_norm_mps2", scale);
+    let outcome = Outcome::new(verdict, "v_n' = R(psi)(v_b' + S(r) v_b), S(r) = [[0,-r,0],[r,0,0],[0,0,0]]", "")
+        .with("max_rel_error_eq22", rel_ok)
+        .with("control_sign_flipped_rel_error", rel_sign)
+        .with("control_without_S_rel_error", rel_no_s)
+        .with("max_accel_norm_mps2", scale)
+        .keel_from(
+            "confirmed by central differences of v_n = R(psi) v_b along a random trajectory ({samples} samples): \
+             max relative error {max_rel_error_eq22:.1e}; the wrong sign of S(r) is off by \
+             {control_sign_flipped_rel_error:.0%} % and dropping S(r) by {control_without_S_rel_error:.0%} %",
+            &[("samples", SAMPLES_1F as f64)],
+        )?;
     extend_1f(outcome)
 }
 
@@ -212,17 +211,7 @@ pub(super) fn check_1a() -> CheckResult {
     Ok(Outcome::new(
         if ok { Verdict::Agrees } else { Verdict::Fails },
         "Aided: GNSS corrects the INS drift (Kalman filter); dead reckoning: integrating the IMU alone drifts with time",
-        format!(
-            "confirmed over {n} seeded runs: while aided the horizontal RMS error stays below {aided_max:.2} m \
-             (filter 1σ {aided_sd:.2} m); after the cut it is {e10:.1} / {e30:.1} / {e60:.1} m at 10 / 30 / 60 s \
-             (1σ {s10:.1} / {s30:.1} / {s60:.1} m). Growth law: a fitted t^{exponent:.2} over 10-60 s (covariance \
-             t^{sd_exponent:.2}; local exponent 30→60 s {local_exponent:.2}) — a mixture, not t³: the filter's 1σ at 60 s \
-             ({sd_full:.1} m) splits into velocity error at the cut ∝ t ({sd_pv:.1} m), bias error at the cut ∝ t² \
-             ({sd_bias:.1} m), accelerometer white noise ∝ t^1.5 ({sd_qa:.1} m) and bias random walk ∝ t^2.5 \
-             ({sd_qb:.1} m), so the exponent climbs from ~1 towards 2-2.5 with time (t³ needs a tilt growing from a \
-             gyro bias, which the yaw-only model excludes). 30 s after GNSS returns the error is {rec:.2} m again. \
-             Control: the same boundedness test rejects the outage window"
-        ),
+        "",
     )
     .with("aided_rms_max_m", aided_max)
     .with("aided_sd_m", aided_sd)
@@ -239,6 +228,19 @@ pub(super) fn check_1a() -> CheckResult {
     .with("sd60_from_bias_walk_m", sd_qb)
     .with("recovered_rms_30s_after_m", rec)
     .with("control_outage_passes_boundedness", f64::from(u8::from(control_bounded)))
+    .keel_from(
+        "confirmed over {n} seeded runs: while aided the horizontal RMS error stays below {aided_rms_max_m:.2} m \
+         (filter 1σ {aided_sd_m:.2} m); after the cut it is {dr_err_10s_m:.1} / {dr_err_30s_m:.1} / {dr_err_60s_m:.1} m \
+         at 10 / 30 / 60 s (1σ {s10:.1} / {s30:.1} / {dr_sd_60s_m:.1} m). Growth law: a fitted t^{growth_exponent:.2} \
+         over 10-60 s (covariance t^{growth_exponent_cov:.2}; local exponent 30→60 s {growth_exponent_30_60:.2}) — a \
+         mixture, not t³: the filter's 1σ at 60 s ({sd_full:.1} m) splits into velocity error at the cut ∝ t \
+         ({sd60_from_velocity_m:.1} m), bias error at the cut ∝ t² ({sd60_from_bias_m:.1} m), accelerometer white \
+         noise ∝ t^1.5 ({sd60_from_accel_noise_m:.1} m) and bias random walk ∝ t^2.5 ({sd60_from_bias_walk_m:.1} m), \
+         so the exponent climbs from ~1 towards 2-2.5 with time (t³ needs a tilt growing from a gyro bias, which the \
+         yaw-only model excludes). 30 s after GNSS returns the error is {recovered_rms_30s_after_m:.2} m again. \
+         Control: the same boundedness test rejects the outage window",
+        &[("n", n as f64), ("s10", s10), ("s30", s30), ("sd_full", sd_full)],
+    )?
     .figure({
         // The same runs around the cut, once a second: RMS over the runs and the filter's 1σ.
         let ts: Vec<f64> = (0..=((OUTAGE[1] - t0) as usize + 80)).map(|i| t0 - 20.0 + i as f64).collect();
@@ -289,6 +291,8 @@ pub(super) fn check_1b() -> CheckResult {
     // Analytic: Coriolis 2Ω sin(60°) U at 5 m/s; gravity varies by ~0.05 m/s² pole-to-equator.
     let coriolis = 2.0 * 7.292_115e-5 * 60.0_f64.to_radians().sin() * 5.0;
     let coriolis_dr_60 = 0.5 * coriolis * 3600.0;
+    // An error in the assumed gravity (m/s²), about its pole-to-equator variation.
+    let g_err = 0.05;
     let tilt_breaks = dr_roll > 1.3 * dr0 && dr_pitch > 1.3 * dr0 && ol_roll > 3.0 * ol_level;
     // Control: the unbroken baseline must pass the same drift test the tilted cases fail.
     let control_ok = dr_truth < 1.3 * dr0 && aided_truth < 1.3 * aided0;
@@ -297,24 +301,7 @@ pub(super) fn check_1b() -> CheckResult {
         if ok { Verdict::Erratum } else { Verdict::Fails },
         "(1)-(2) zero roll and pitch; (3)-(4) Gaussian measurement noise; (5) zero roll/pitch and a time-varying bias; \
          (6) Gauss-Markov bias",
-        format!(
-            "the listed assumptions are right but the list is incomplete. Quantified ({n} runs each, 60 s GNSS cut): \
-             a 1° roll/pitch leaves g·sin1° = {tilt_accel:.3} m/s² of gravity in the horizontal accelerometer axes \
-             (½at² = {tilt_dr_60:.0} m in 60 s): dead reckoning from the start gives {ol_roll:.0} m with 1° roll \
-             vs {ol_level:.0} m level. While aided, a constant tilt looks exactly like a body-fixed accelerometer bias \
-             and the bias states absorb it (aided RMS {aided_roll:.2} m vs {aided0:.2} m), but the Gauss-Markov model \
-             lets the absorbed estimate decay during the cut: the 60 s dead-reckoning error is {dr_roll:.1} m (roll) / \
-             {dr_pitch:.1} m (pitch) against {dr0:.1} m level. Gaussian+white GNSS noise: one unmodelled 30 m outlier moves the ungated estimate by up to \
-             {outlier_ungated:.1} m (gated: {outlier_gated:.2} m). Unlisted: (i) ψ in R(t) is treated as exact — \
-             compass noise/bias enters as an unmodelled multiplicative acceleration error (2° compass bias: aided \
-             {aided_cb:.2} m, DR {dr_cb:.1} m; true ψ instead of the compass: DR {dr_truth:.1} m); (ii) IMU and GNSS \
-             antenna at the same point (a 3/1/−5 m lever arm: aided RMS {aided_lever:.2} m vs {aided0:.2} m); (iii) \
-             flat, non-rotating Earth (Coriolis 2Ω sin60° U = {coriolis:.1e} m/s² at 5 m/s → {coriolis_dr_60:.1} m in \
-             60 s); (iv) g known and constant (a 0.05 m/s² error is {:.0} m vertical in 60 s open loop); (v) eq. (5) \
-             has no accelerometer white noise, yet a real IMU has it and the filter must model it (see 1d); (vi) \
-             noises white and mutually independent, no scale-factor/misalignment errors",
-            0.5 * 0.05 * 3600.0
-        ),
+        "",
     )
     .with("tilt_horizontal_accel_mps2", tilt_accel)
     .with("dr60_level_m", dr0)
@@ -333,6 +320,32 @@ pub(super) fn check_1b() -> CheckResult {
     .with("outlier30_ungated_max_m", outlier_ungated)
     .with("outlier30_gated_max_m", outlier_gated)
     .with("coriolis_mps2", coriolis)
+    .keel_from(
+        "the listed assumptions are right but the list is incomplete. Quantified ({n} runs each, 60 s GNSS cut): \
+         a 1° roll/pitch leaves g·sin1° = {tilt_horizontal_accel_mps2:.3} m/s² of gravity in the horizontal \
+         accelerometer axes (½at² = {tilt_dr_60:.0} m in 60 s): dead reckoning from the start gives \
+         {open_loop60_roll_1deg_m:.0} m with 1° roll vs {open_loop60_level_m:.0} m level. While aided, a constant tilt \
+         looks exactly like a body-fixed accelerometer bias and the bias states absorb it (aided RMS \
+         {aided_roll_1deg_m:.2} m vs {aided_level_m:.2} m), but the Gauss-Markov model lets the absorbed estimate \
+         decay during the cut: the 60 s dead-reckoning error is {dr60_roll_1deg_m:.1} m (roll) / \
+         {dr60_pitch_1deg_m:.1} m (pitch) against {dr60_level_m:.1} m level. Gaussian+white GNSS noise: one \
+         unmodelled 30 m outlier moves the ungated estimate by up to {outlier30_ungated_max_m:.1} m (gated: \
+         {outlier30_gated_max_m:.2} m). Unlisted: (i) ψ in R(t) is treated as exact — compass noise/bias enters as an \
+         unmodelled multiplicative acceleration error (2° compass bias: aided {aided_compass_bias_2deg_m:.2} m, DR \
+         {dr60_compass_bias_2deg_m:.1} m; true ψ instead of the compass: DR {dr60_true_heading_m:.1} m); (ii) IMU and \
+         GNSS antenna at the same point (a 3/1/−5 m lever arm: aided RMS {aided_lever_arm_m:.2} m vs \
+         {aided_level_m:.2} m); (iii) flat, non-rotating Earth (Coriolis 2Ω sin60° U = {coriolis_mps2:.1e} m/s² at \
+         5 m/s → {coriolis_dr_60:.1} m in 60 s); (iv) g known and constant (a {g_err} m/s² error is {g_err_dr_60:.0} m \
+         vertical in 60 s open loop); (v) eq. (5) has no accelerometer white noise, yet a real IMU has it and the \
+         filter must model it (see 1d); (vi) noises white and mutually independent, no scale-factor/misalignment errors",
+        &[
+            ("n", n as f64),
+            ("tilt_dr_60", tilt_dr_60),
+            ("coriolis_dr_60", coriolis_dr_60),
+            ("g_err", g_err),
+            ("g_err_dr_60", 0.5 * g_err * 3600.0),
+        ],
+    )?
     .figure({
         // The same runs' 60 s dead-reckoning errors, one case per column.
         let cases = [dr_truth, dr0, dr_roll, dr_pitch, dr_cb];
@@ -439,13 +452,7 @@ pub(super) fn check_1c() -> CheckResult {
     Ok(Outcome::new(
         if ok { Verdict::Agrees } else { Verdict::Fails },
         "A = [0 I 0; 0 0 -R; 0 0 -I/Tb], B = [0; R; 0], C = [I 0 0], E = [0; 0; I], u = a_imu + R^T g",
-        format!(
-            "confirmed: integrating eq. (7) with keel's ltv_model and the nonlinear kinematics (1), (5), (6) from the \
-             same inputs for 120 s (RK4, h = 0.01 s, yawing vehicle, stochastic bias) agrees to {:.1e} m / {:.1e} m/s \
-             / {:.1e} m/s²; C x returns p exactly. Controls that must fail: +R on the bias → {cp1:.0} m, R^T in B → \
-             {cp2:.0} m, bias noise into the velocity → {control3:.2} (velocity/bias error)",
-            ep, ev, eb
-        ),
+        "",
     )
     .with("max_pos_err_m", ep)
     .with("max_vel_err_mps", ev)
@@ -453,6 +460,15 @@ pub(super) fn check_1c() -> CheckResult {
     .with("control_plus_R_bias_pos_err_m", cp1)
     .with("control_RT_in_B_pos_err_m", cp2)
     .with("control_E_into_velocity_err", control3)
+    .keel_from(
+        "confirmed: integrating eq. (7) with keel's ltv_model and the nonlinear kinematics (1), (5), (6) from the \
+         same inputs for {duration:.0} s (RK4, h = {h} s, yawing vehicle, stochastic bias) agrees to \
+         {max_pos_err_m:.1e} m / {max_vel_err_mps:.1e} m/s / {max_bias_err_mps2:.1e} m/s²; C x returns p exactly. \
+         Controls that must fail: +R on the bias → {control_plus_R_bias_pos_err_m:.0} m, R^T in B → \
+         {control_RT_in_B_pos_err_m:.0} m, bias noise into the velocity → {control_E_into_velocity_err:.2} \
+         (velocity/bias error)",
+        &[("duration", steps as f64 * h), ("h", h)],
+    )?
     .finding("eq. (7) reproduces the nonlinear kinematics to {max_pos_err_m:.1e} m over 120 s; wrong signs give {control_plus_R_bias_pos_err_m:.0} m")?)
 }
 
@@ -696,43 +712,7 @@ pub(super) fn check_1d() -> CheckResult {
         if ok { Verdict::Erratum } else { Verdict::Fails },
         "for-loop: K = P C'(C P C' + R)^-1, Joseph update, Ad = I + hA, Bd = hB, P = Ad P Ad' + E Q E' with Q = R = I, \
          GNSS when mod(t, h_pos) == 0",
-        format!(
-            "the printed loop does not run as printed (brackets of E and B, missing else, z vs y, g vs q, row vector \
-             x_prd fails at C*x_prd, Tb and N undefined); repaired only that far it runs but is not a consistent filter. \
-             (1) `R` is both the GNSS covariance and the rotation matrix: from step 2 the update uses R(ψ) as noise \
-             covariance (non-symmetric; its symmetric part diag(cosψ, cosψ, 1) is indefinite for |ψ| > 90°): P loses \
-             symmetry by up to {:.1e} (relative) and was not positive definite at {} of {} evaluated epochs; on the rest mean \
-             NEES {:.1} (from the symmetric part of a non-symmetric P, so no evidence of consistency) and NIS {:.2} \
-             against a band of [{:.2}, {:.2}]. (2) With R separated, Q = I applied per step with no h is a bias random walk of \
-             100 (m/s²)²/s and there is no accelerometer white noise: mean NEES {:.2} (95 % band [{:.2}, {:.2}]), \
-             NIS {:.2} (band [{:.2}, {:.2}]) — grossly pessimistic, horizontal RMS {:.2} m. The float test \
-             mod(t,1)==0 catches {float_hits} of the {fixes_offered:.0} fixes in 120 s (exact here because k·0.01 \
-             rounds to integers, but with t accumulated as t += h it catches {float_hits_acc}: use integer step counts). Keel's filter (Q from the noise densities, \
-             Q_d = h E Q Eᵀ with the accelerometer noise, R = σ²I), {n} seeded runs: mean NEES {:.2} in [{:.2}, {:.2}] \
-             ({:.0} % of epochs inside), NIS {:.2} in [{:.2}, {:.2}] ({:.0} %), horizontal RMS {keel_rms:.2} m",
-            g0.5,
-            g0.4,
-            n_guide * 100,
-            g0.0.mean,
-            g0.1.mean,
-            g0.1.lo,
-            g0.1.hi,
-            g1.0.mean,
-            g1.0.lo,
-            g1.0.hi,
-            g1.1.mean,
-            g1.1.lo,
-            g1.1.hi,
-            g1.2,
-            c_nees.mean,
-            c_nees.lo,
-            c_nees.hi,
-            100.0 * c_nees.inside,
-            c_nis.mean,
-            c_nis.lo,
-            c_nis.hi,
-            100.0 * c_nis.inside
-        ),
+        "",
     )
     .with("keel_mean_nees", c_nees.mean)
     .with("nees_lo", c_nees.lo)
@@ -754,6 +734,38 @@ pub(super) fn check_1d() -> CheckResult {
     .with("guide_rsep_pos_rms_m", g1.2)
     .with("float_mod_hits", float_hits as f64)
     .with("float_mod_hits_accumulated_t", float_hits_acc as f64)
+    .keel_from(
+        "the printed loop does not run as printed (brackets of E and B, missing else, z vs y, g vs q, row vector \
+         x_prd fails at C*x_prd, Tb and N undefined); repaired only that far it runs but is not a consistent filter. \
+         (1) `R` is both the GNSS covariance and the rotation matrix: from step 2 the update uses R(ψ) as noise \
+         covariance (non-symmetric; its symmetric part diag(cosψ, cosψ, 1) is indefinite for |ψ| > 90°): P loses \
+         symmetry by up to {guide_printed_max_rel_asym:.1e} (relative) and was not positive definite at \
+         {guide_printed_not_pd_epochs} of {guide_epochs} evaluated epochs; on the rest mean NEES \
+         {guide_printed_mean_nees:.1} (from the symmetric part of a non-symmetric P, so no evidence of consistency) \
+         and NIS {guide_printed_mean_nis:.2} against a band of [{guide_nis_lo:.2}, {guide_nis_hi:.2}]. (2) With R \
+         separated, Q = I applied per step with no h is a bias random walk of 100 (m/s²)²/s and there is no \
+         accelerometer white noise: mean NEES {guide_rsep_mean_nees:.2} (95 % band [{guide_rsep_nees_lo:.2}, \
+         {guide_rsep_nees_hi:.2}]), NIS {guide_rsep_mean_nis:.2} (band [{guide_rsep_nis_lo:.2}, \
+         {guide_rsep_nis_hi:.2}]) — grossly pessimistic, horizontal RMS {guide_rsep_pos_rms_m:.2} m. The float test \
+         mod(t,1)==0 catches {float_mod_hits} of the {fixes_offered:.0} fixes in {duration:.0} s (exact here because k·0.01 \
+         rounds to integers, but with t accumulated as t += h it catches {float_mod_hits_accumulated_t}: use integer \
+         step counts). Keel's filter (Q from the noise densities, Q_d = h E Q Eᵀ with the accelerometer noise, \
+         R = σ²I), {n} seeded runs: mean NEES {keel_mean_nees:.2} in [{nees_lo:.2}, {nees_hi:.2}] \
+         ({keel_nees_epochs_inside:.0%} % of epochs inside), NIS {keel_mean_nis:.2} in [{nis_lo:.2}, {nis_hi:.2}] \
+         ({keel_nis_epochs_inside:.0%} %), horizontal RMS {keel_pos_rms_m:.2} m",
+        &[
+            ("guide_epochs", (n_guide * 100) as f64),
+            ("guide_nis_lo", g0.1.lo),
+            ("guide_nis_hi", g0.1.hi),
+            ("guide_rsep_nees_lo", g1.0.lo),
+            ("guide_rsep_nees_hi", g1.0.hi),
+            ("guide_rsep_nis_lo", g1.1.lo),
+            ("guide_rsep_nis_hi", g1.1.hi),
+            ("fixes_offered", fixes_offered),
+            ("duration", base.duration),
+            ("n", n as f64),
+        ],
+    )?
     .figure(fig_nees)
     .figure(fig_nis)
     .finding("the printed loop uses R(ψ) as a noise covariance: P indefinite at {guide_printed_not_pd_epochs} epochs, mean NIS {guide_printed_mean_nis:.1} against [{nis_lo:.2}, {nis_hi:.2}]; Keel's filter {keel_mean_nis:.2}")?)
@@ -821,17 +833,7 @@ pub(super) fn check_1e() -> CheckResult {
     Ok(Outcome::new(
         if ok { Verdict::Agrees } else { Verdict::Fails },
         "error dynamics (16); V = ψ̃²/2 + b̃²/(2K2), V' = −K1 ψ̃² ≤ 0, LaSalle → exponentially stable for K1, K2 > 0",
-        format!(
-            "confirmed: with eq. (15)'s sign (b̂' = −K2(ψ − ψ̂)) the error matrix is [[−K1, −1], [K2, 0]], \
-             characteristic polynomial λ² + K1 λ + K2, Hurwitz iff K1 > 0 and K2 > 0 (necessary and sufficient). \
-             K1 = {k1}, K2 = {k2}: eigenvalues {:.3}, {:.3}; from a 2 rad heading error the fitted decay rate is \
-             {rate:.4} 1/s (slow eigenvalue {slow:.4}); V never increased (max ΔV = {dv_max:.1e}) with keel's exact \
-             discretization, whereas forward Euler lets V grow by up to {dv_euler:.1e} per step. Wrong side: K2 = −{k2} \
-             gives an eigenvalue +{pos_eig_neg_k2:.3} and the error grows to {e_neg_k2:.1e}; K1 = −{k1} → \
-             {e_neg_k1:.1e}; K1 = 0 only oscillates (error {e_zero_k1:.2} after 60 s); keel refuses both wrong-side \
-             gains. Note: with a wrapped compass heading ψ̃ must be formed with ssa, so 'global' holds for ψ̃ ∈ ℝ only",
-            eig[0].0, eig[1].0
-        ),
+        "",
     )
     .with("eig_fast", eig[0].0)
     .with("eig_slow", slow)
@@ -842,14 +844,27 @@ pub(super) fn check_1e() -> CheckResult {
     .with("control_k2_negative_err", e_neg_k2)
     .with("control_k1_negative_err", e_neg_k1)
     .with("k1_zero_err", e_zero_k1)
+    .keel_from(
+        "confirmed: with eq. (15)'s sign (b̂' = −K2(ψ − ψ̂)) the error matrix is [[−K1, −1], [K2, 0]], \
+         characteristic polynomial λ² + K1 λ + K2, Hurwitz iff K1 > 0 and K2 > 0 (necessary and sufficient). \
+         K1 = {k1}, K2 = {k2}: eigenvalues {eig_fast:.3}, {eig_slow:.3}; from a 2 rad heading error the fitted decay \
+         rate is {fitted_rate:.4} 1/s (slow eigenvalue {eig_slow:.4}); V never increased (max ΔV = {max_dV_exact:.1e}) \
+         with keel's exact discretization, whereas forward Euler lets V grow by up to {max_dV_forward_euler:.1e} per \
+         step. Wrong side: K2 = −{k2} gives an eigenvalue +{pos_eig_neg_k2:.3} and the error grows to \
+         {control_k2_negative_err:.1e}; K1 = −{k1} → {control_k1_negative_err:.1e}; K1 = 0 only oscillates (error \
+         {k1_zero_err:.2} after 60 s); keel refuses both wrong-side gains. Note: with a wrapped compass heading ψ̃ must \
+         be formed with ssa, so 'global' holds for ψ̃ ∈ ℝ only",
+        &[("k1", k1), ("k2", k2), ("pos_eig_neg_k2", pos_eig_neg_k2)],
+    )?
     .finding("Hurwitz iff K1, K2 > 0; the simulated decay rate {fitted_rate:.4} 1/s matches the slow eigenvalue {eig_slow:.4}")?)
 }
 
 /// 1f (estimation part): v̂ᵇ (eq. (28)) and its derivative (eq. (32)) from the
 /// scenario's filter against the simulated truth; a sign-flipped S(r) must be worse.
 fn extend_1f(o: Outcome) -> CheckResult {
-    let run = InsScenario { duration: 180.0, ..InsScenario::default() }.run()?;
-    let k0 = row_at(&run, 30.0);
+    let (duration, t_from) = (180.0, 30.0);
+    let run = InsScenario { duration, ..InsScenario::default() }.run()?;
+    let k0 = row_at(&run, t_from);
     let tail = &run.samples[k0..];
     let sig = |f: fn(&InsSample) -> f64| tail.iter().map(f).collect::<Vec<f64>>();
     let (vbx, vby, vhx, vhy) = (sig(|s| s.vb_x), sig(|s| s.vb_y), sig(|s| s.vbhat_x), sig(|s| s.vbhat_y));
@@ -872,21 +887,22 @@ fn extend_1f(o: Outcome) -> CheckResult {
         (v, true) => v,
         _ => Verdict::Fails,
     };
-    let mut out = Outcome::new(
-        verdict,
-        format!("{}; v̂_b = R^T v̂_n (28), v̂_b' = u − b̂ − S(r) v̂_b (32)", o.guide),
-        format!(
-            "{}. Estimates from the INS/GNSS scenario (150 s, compass heading, observer rate): v̂_b RMS error \
-             {v_rms:.3} m/s; v̂_b' RMS error {a_rms:.3} m/s² against the accelerometer noise floor {floor:.3} m/s² per \
-             sample (eq. (32) passes the IMU noise straight through); with S(r) sign-flipped {a_flip:.3} m/s²",
-            o.keel
-        ),
-    );
+    let mut out = Outcome::new(verdict, format!("{}; v̂_b = R^T v̂_n (28), v̂_b' = u − b̂ − S(r) v̂_b (32)", o.guide), "");
     out.evidence = o.evidence;
-    Ok(out
+    let out = out
         .with("vb_rms_err_mps", v_rms)
         .with("vbdot_rms_err_mps2", a_rms)
         .with("vbdot_noise_floor_mps2", floor)
-        .with("control_vbdot_flipped_S_rms_mps2", a_flip)
+        .with("control_vbdot_flipped_S_rms_mps2", a_flip);
+    let estimates = super::prose::render(
+        "Estimates from the INS/GNSS scenario ({window:.0} s, compass heading, observer rate): v̂_b RMS error \
+         {vb_rms_err_mps:.3} m/s; v̂_b' RMS error {vbdot_rms_err_mps2:.3} m/s² against the accelerometer noise floor \
+         {vbdot_noise_floor_mps2:.3} m/s² per sample (eq. (32) passes the IMU noise straight through); with S(r) \
+         sign-flipped {control_vbdot_flipped_S_rms_mps2:.3} m/s²",
+        &out.evidence,
+        &[("window", duration - t_from)],
+    )?;
+    let out = Outcome { keel: format!("{}. {estimates}", o.keel), ..out };
+    Ok(out
         .finding("eq. (22) matches finite differences to {max_rel_error_eq22:.1e}; a flipped S(r) is off by {control_sign_flipped_rel_error:.0%} %")?)
 }

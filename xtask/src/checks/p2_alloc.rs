@@ -38,6 +38,9 @@ fn random_commands(rng: &mut StdRng) -> Vec<(f64, f64)> {
     (0..4).map(|_| (rng.random_range(-2.0..2.0), rng.random_range(-PI..PI))).collect()
 }
 
+/// Random thruster commands 2e draws.
+const DRAWS_2E: usize = 2000;
+
 /// 2e: the guide's roll moment (and the pitch moment of eq. (58)) against
 /// Σ r_i × F_i for random revolutions and angles; a z-up sign convention and a
 /// unit slip (2000 read as N·m) are the controls that must fail.
@@ -46,7 +49,7 @@ fn check_2e() -> CheckResult {
     let mut rng = StdRng::seed_from_u64(0x2e);
     let (mut e_roll, mut e_pitch, mut e_sign, mut e_unit, mut e_pitch_sign, mut scale) =
         (0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64);
-    for _ in 0..2000 {
+    for _ in 0..DRAWS_2E {
         let cmds = random_commands(&mut rng);
         let g = layout.try_generalized_force(&cmds)?;
         // Guide eq. (50): K = Σ −2000 |n_i| n_i sin α_i in kN·m; eq. (58): M = Σ F_x l_z = Σ 2000 |n| n cos α.
@@ -68,18 +71,7 @@ fn check_2e() -> CheckResult {
     Ok(Outcome::new(
         if confirmed { Verdict::Agrees } else { Verdict::Fails },
         "K = sum -F_i sin(alpha_i) l_z = sum -2000 |n_i| n_i sin(alpha_i) (l_z = 10 m); pitch M = F_x l_z - F_z l_x (eq. 58)",
-        format!(
-            "confirmed against r x F over 2000 random (n_i, alpha_i): K = y F_z - z F_y = -10 F_y (z = +10 m down), so \
-             the minus sign is right; 2000 is kN*m per unit |n|n (200 kN x 10 m = 2e6 N*m); M = z F_x - x F_z = \
-             +10 F_x, eq. (58) right. Max relative error {r_roll:.1e} (roll), {r_pitch:.1e} (pitch); controls: z-up \
-             sign {:.0} %, 2000 read as N*m {:.0} %, pitch sign flipped {:.0} %. Largest roll moment {:.1} MN*m, \
-             static heel {:.3} deg with G44",
-            100.0 * r_sign,
-            100.0 * r_unit,
-            100.0 * r_psign,
-            k_max / 1e6,
-            (k_max / g44).to_degrees()
-        ),
+        "",
     )
     .with("max_rel_error_roll", r_roll)
     .with("max_rel_error_pitch", r_pitch)
@@ -88,6 +80,15 @@ fn check_2e() -> CheckResult {
     .with("control_pitch_sign_rel_error", r_psign)
     .with("max_roll_moment_Nm", k_max)
     .with("static_heel_deg", (k_max / g44).to_degrees())
+    .keel_from(
+        "confirmed against r x F over {draws} random (n_i, alpha_i): K = y F_z - z F_y = -10 F_y (z = +10 m down), so \
+         the minus sign is right; 2000 is kN*m per unit |n|n (200 kN x 10 m = 2e6 N*m); M = z F_x - x F_z = \
+         +10 F_x, eq. (58) right. Max relative error {max_rel_error_roll:.1e} (roll), {max_rel_error_pitch:.1e} \
+         (pitch); controls: z-up sign {control_z_up_rel_error:.0%} %, 2000 read as N*m {control_units_rel_error:.0%} %, \
+         pitch sign flipped {control_pitch_sign_rel_error:.0%} %. Largest roll moment {max_roll_moment_MNm:.1} MN*m, \
+         static heel {static_heel_deg:.3} deg with G44",
+        &[("draws", DRAWS_2E as f64), ("max_roll_moment_MNm", k_max / 1e6)],
+    )?
     .finding("K = −10 F_y and M = +10 F_x confirmed against r × F to {max_rel_error_roll:.1e}; the largest static heel is {static_heel_deg:.3}°")?)
 }
 
@@ -234,28 +235,7 @@ fn check_2f() -> CheckResult {
         verdict,
         "k = 200; Te as eq. (52) (yaw row -20 40 -20 -40 20 -40 20 40); u_e = T^T(TT^T)^-1 tau/k; \
          U_i = sqrt(F_x^2+F_y^2), n_i = sign(U_i) sqrt|U_i|, alpha_i = arctan(F_y/F_x)",
-        format!(
-            "k = {k_fit_kn:.3} kN/(rev/s)^2 agrees (2e5 N s^2 in SI). Te from the caption's numbering has yaw row \
-             (-y_i, x_i) = 20 -40 -20 -40 20 40 -20 40: eq. (52) differs in {} entries {}; its column pairs are \
-             thrusters {:?} of the caption, so the printed matrix numbers the thrusters differently. Sent to the \
-             caption-numbered thrusters it reproduces tau in {:.1} % of {n} random demands (worst error {:.0} %). \
-             The pseudo-inverse itself reproduces tau through r x F (max rel. error {keel_max:.1e}). Eq. (57) as \
-             printed: n_i >= 0 is fine for an azimuth, but arctan loses the quadrant: {:.1} % of thruster forces \
-             have F_x < 0 and are sent the opposite way; tau is reproduced in only {:.1} % of demands (median error \
-             {:.0} %, worst {:.0} %). Correct: alpha_i = atan2(F_y, F_x), n_i = (F_x^2+F_y^2)^(1/4)/sqrt(k) (or keep \
-             arctan with n_i negative when F_x < 0: max error {signed_max:.1e}). Control: yaw-row sign flipped \
-             misses by {:.0} %",
-            wrong_entries.len(),
-            entries.join(" "),
-            perm,
-            100.0 * printed_ok as f64 / n as f64,
-            100.0 * printed_max,
-            100.0 * reversed_frac,
-            100.0 * guide_ok_frac,
-            100.0 * guide_median,
-            100.0 * guide_worst,
-            100.0 * control_err
-        ),
+        "",
     )
     .with("k_fit_kN", k_fit_kn)
     .with("te_wrong_entries", wrong_entries.len() as f64)
@@ -269,6 +249,22 @@ fn check_2f() -> CheckResult {
     .with("thruster_forces_with_negative_Fx_fraction", reversed_frac)
     .with("signed_n_repair_max_rel_error", signed_max)
     .with("control_flipped_yaw_row_rel_error", control_err)
+    .keel_from_text(
+        "k = {k_fit_kN:.3} kN/(rev/s)^2 agrees (2e5 N s^2 in SI). Te from the caption's numbering has yaw row \
+         (-y_i, x_i) = 20 -40 -20 -40 20 40 -20 40: eq. (52) differs in {te_wrong_entries} entries {entries}; its \
+         column pairs are thrusters {perm} of the caption, so the printed matrix numbers the thrusters differently. \
+         Sent to the caption-numbered thrusters it reproduces tau in {printed_te_reproduced_fraction:.1%} % of {n} \
+         random demands (worst error {printed_te_worst_rel_error:.0%} %). The pseudo-inverse itself reproduces tau \
+         through r x F (max rel. error {keel_round_trip_max_rel_error:.1e}). Eq. (57) as printed: n_i >= 0 is fine \
+         for an azimuth, but arctan loses the quadrant: {thruster_forces_with_negative_Fx_fraction:.1%} % of thruster \
+         forces have F_x < 0 and are sent the opposite way; tau is reproduced in only \
+         {guide_eq57_reproduced_fraction:.1%} % of demands (median error {guide_eq57_median_rel_error:.0%} %, worst \
+         {guide_eq57_worst_rel_error:.0%} %). Correct: alpha_i = atan2(F_y, F_x), n_i = (F_x^2+F_y^2)^(1/4)/sqrt(k) \
+         (or keep arctan with n_i negative when F_x < 0: max error {signed_n_repair_max_rel_error:.1e}). Control: \
+         yaw-row sign flipped misses by {control_flipped_yaw_row_rel_error:.0%} %",
+        &[("n", n as f64)],
+        &[("entries", &entries.join(" ")), ("perm", &format!("{perm:?}"))],
+    )?
     .figure(fig)
     .finding("eq. (52) has {te_wrong_entries} entries from another thruster numbering, and arctan sends {thruster_forces_with_negative_Fx_fraction:.0%} % of thruster forces the wrong way")?)
 }
@@ -293,7 +289,8 @@ fn check_2g() -> CheckResult {
 
     // (1) Saturation. A: pinv needs 10 % more than F_max, yet the demand is within
     // the rig's capability: the constrained solution meets it exactly.
-    let tau_a = dir * (1.10 / unit);
+    let over_a = 1.10;
+    let tau_a = dir * (over_a / unit);
     let n_a = pinv.allocate(&tau_a)?.as_slice().iter().map(|c| c.0).fold(0.0, f64::max);
     let sol_a = con.solve(&tau_a)?;
     let peak_a = sol_a.commands.forces().iter().map(|f| f.norm() / fmax).fold(0.0, f64::max);
@@ -388,28 +385,9 @@ fn check_2g() -> CheckResult {
         if keel_ok { Verdict::Erratum } else { Verdict::Fails },
         "Unconstrained: saturation of alpha and n neglected; thruster dynamics neglected; model assumed correct; \
          controllability may be lost if all thrusters are aligned",
-        format!(
-            "Saturation applies: a demand needing {:.2} F_max (n = {n_a:.2} > n_max = {n_max} rev/s) from the \
-             pseudo-inverse is met by the constrained SOC solution with every |F_i| <= {:.3} F_max and tau error \
-             {slack_a:.1e} (clipping n_i instead misses by {:.1} %); at twice the size it stays within limits \
-             ({:.3} F_max, {active_b} at the limit) and accepts a {:.1} % tau error. Azimuths turn 360 deg here, so no \
-             angle saturation. Dynamics apply: reversing a 1.6 MN surge demand turns every alpha by {:.0} deg at once; \
-             at 12 deg/s the thrust needs {settle:.1} s to come within 5 % (the turn alone is {turn_time:.1} s). \
-             Model error: not testable here. Aligned thrusters do NOT lose controllability in this formulation: \
-             T_e does not depend on alpha (sigma_min/sigma_max = {te_cond:.3} always; a pure-sway demand after pure \
-             surge is allocated exactly, error {sway_err:.1e}); rank loss (rank {b_rank}) is a property of the \
-             fixed-angle B(alpha) formulation. Missing from the list: alpha is undefined at zero thrust (a 2 N \
-             change of demand turns azimuths by {:.0} deg)",
-            1.10,
-            peak_a,
-            100.0 * clip_err_a,
-            peak_b,
-            100.0 * slack_b,
-            alpha_jump.to_degrees(),
-            flip.to_degrees()
-        ),
+        "",
     )
-    .with("pinv_peak_over_fmax_case_a", 1.10)
+    .with("pinv_peak_over_fmax_case_a", over_a)
     .with("pinv_n_case_a_rev_s", n_a)
     .with("constrained_peak_over_fmax_case_a", peak_a)
     .with("constrained_rel_tau_error_case_a", slack_a)
@@ -423,6 +401,23 @@ fn check_2g() -> CheckResult {
     .with("aligned_fixed_angle_rank", b_rank as f64)
     .with("zero_thrust_alpha_flip_deg", flip.to_degrees())
     .with("control_small_demand_unsaturated", if small_ok { 1.0 } else { 0.0 })
+    .keel_from(
+        "Saturation applies: a demand needing {pinv_peak_over_fmax_case_a:.2} F_max (n = {pinv_n_case_a_rev_s:.2} > \
+         n_max = {n_max} rev/s) from the pseudo-inverse is met by the constrained SOC solution with every |F_i| <= \
+         {constrained_peak_over_fmax_case_a:.3} F_max and tau error {constrained_rel_tau_error_case_a:.1e} (clipping \
+         n_i instead misses by {clipped_pinv_rel_tau_error_case_a:.1%} %); at twice the size it stays within limits \
+         ({constrained_peak_over_fmax_case_b:.3} F_max, {thrusters_at_limit_case_b} at the limit) and accepts a \
+         {constrained_rel_tau_error_case_b:.1%} % tau error. Azimuths turn 360 deg here, so no angle saturation. \
+         Dynamics apply: reversing a 1.6 MN surge demand turns every alpha by {reversal_alpha_jump_deg:.0} deg at \
+         once; at 12 deg/s the thrust needs {reversal_settle_time_s:.1} s to come within 5 % (the turn alone is \
+         {turn_time:.1} s). Model error: not testable here. Aligned thrusters do NOT lose controllability in this \
+         formulation: T_e does not depend on alpha (sigma_min/sigma_max = {te_sigma_ratio:.3} always; a pure-sway \
+         demand after pure surge is allocated exactly, error {sway_err:.1e}); rank loss (rank \
+         {aligned_fixed_angle_rank}) is a property of the fixed-angle B(alpha) formulation. Missing from the list: \
+         alpha is undefined at zero thrust (a 2 N change of demand turns azimuths by {zero_thrust_alpha_flip_deg:.0} \
+         deg)",
+        &[("n_max", n_max), ("turn_time", turn_time), ("sway_err", sway_err)],
+    )?
     .figure({
         let idx = |d: f64| (1..=4).map(|i| f64::from(i) + d).collect::<Vec<f64>>();
         Figure::time(

@@ -209,32 +209,7 @@ fn check_2h() -> CheckResult {
     Ok(Outcome::new(
         verdict,
         "Yes: the thrusters at z = 10 m turn tau_3 into roll (K = -sum F_y l_z) and pitch (M = F_x l_z) moments",
-        format!(
-            "yes, but small, and only partly for the guide's reason. PID on the 6-DOF rig in a 0.5 m/s current \
-             (thrust 10 m below CO): roll RMS {:.4} deg, max {:.4} deg; pitch RMS {:.4} deg, max {:.4} deg; \
-             steady roll {:.4} deg = {:.4} lever arm + {:.4} from the D sway-roll coupling (sim {:.4}), steady pitch \
-             {:.4} deg = {:.4} lever arm + {:.4} from D surge-pitch (sim {:.4}). With tau at CO the rig still \
-             rolls/pitches (max {:.4}/{:.4} deg) through the couplings in M and D; with the couplings cut only the \
-             lever arm acts (max {:.4}/{:.4} deg). Control: decoupled rig, tau at CO: max {:.1e}/{:.1e} deg",
-            deg(full.metrics.roll_rms),
-            deg(full.metrics.roll_max),
-            deg(full.metrics.pitch_rms),
-            deg(full.metrics.pitch_max),
-            deg(phi_pred),
-            deg(pred[0]),
-            deg(pred[1]),
-            deg(phi_sim),
-            deg(theta_pred),
-            deg(pred[2]),
-            deg(pred[3]),
-            deg(theta_sim),
-            deg(at_co.metrics.roll_max),
-            deg(at_co.metrics.pitch_max),
-            deg(lever_only.metrics.roll_max),
-            deg(lever_only.metrics.pitch_max),
-            deg(nothing.metrics.roll_max),
-            deg(nothing.metrics.pitch_max),
-        ),
+        "",
     )
     .with("current_speed_mps", current_n.norm())
     .with("roll_rms_deg", deg(full.metrics.roll_rms))
@@ -255,5 +230,18 @@ fn check_2h() -> CheckResult {
     .with("couplings_cut_pitch_max_deg", deg(lever_only.metrics.pitch_max))
     .with("control_cut_and_CO_roll_max_deg", deg(nothing.metrics.roll_max))
     .with("final_position_error_m", pos_err)
+    .keel_from(
+        "yes, but small, and only partly for the guide's reason. PID on the 6-DOF rig in a 0.5 m/s current \
+         (thrust 10 m below CO): roll RMS {roll_rms_deg:.4} deg, max {roll_max_deg:.4} deg; pitch RMS \
+         {pitch_rms_deg:.4} deg, max {pitch_max_deg:.4} deg; steady roll {roll_steady_pred_deg:.4} deg = \
+         {roll_steady_lever_arm_deg:.4} lever arm + {roll_steady_D_coupling_deg:.4} from the D sway-roll coupling \
+         (sim {roll_steady_sim_deg:.4}), steady pitch {pitch_steady_pred_deg:.4} deg = \
+         {pitch_steady_lever_arm_deg:.4} lever arm + {pitch_steady_D_coupling_deg:.4} from D surge-pitch (sim \
+         {pitch_steady_sim_deg:.4}). With tau at CO the rig still rolls/pitches (max {tau_at_CO_roll_max_deg:.4}/\
+         {tau_at_CO_pitch_max_deg:.4} deg) through the couplings in M and D; with the couplings cut only the lever \
+         arm acts (max {couplings_cut_roll_max_deg:.4}/{couplings_cut_pitch_max_deg:.4} deg). Control: decoupled \
+         rig, tau at CO: max {control_cut_and_CO_roll_max_deg:.1e}/{control_pitch:.1e} deg",
+        &[("control_pitch", deg(nothing.metrics.pitch_max))],
+    )?
     .finding("yes, but small: roll ≤ {roll_max_deg:.4}°, pitch ≤ {pitch_max_deg:.4}°, and mostly ({roll_steady_D_coupling_deg:.4}° of {roll_steady_sim_deg:.4}°) through D's sway-roll coupling")?)
 }

@@ -147,48 +147,13 @@ fn check_2a() -> CheckResult {
     let period = |w: f64| std::f64::consts::TAU / w;
     Ok(Outcome::new(
         verdict,
-        "Decoupled: surge/sway/yaw time constants 110 s, 230 s, 80 s (poles -0.00909, -1/230, -0.0125); heave/roll/pitch \
-         natural frequencies 0.354, 0.545, 0.659 rad/s (no periods given)",
-        format!(
-            "The guide's numbers are those of the printed Appendix A, whose one-significant-digit D(1,1)=0.0004e9 and \
-             D(2,2)=0.0003e9 inflate surge and sway: at full precision T = {:.1} s, {:.1} s, {:.1} s (surge, sway, yaw; \
-             guide off by {:.0} % at worst). Heave/roll/pitch: wn = {:.4}, {:.4}, {:.4} rad/s (printed heave {:.4}), \
-             natural periods Tn = {:.2}, {:.2}, {:.2} s, damping ratios {:.3}, {:.3}, {:.3}; heave's sqrt(G/M) is the \
-             undamped frequency, the damped one is {:.4} rad/s. Decoupling is not adequate for roll and pitch: the \
-             12-state eigenvalues (faer) put roll at {:.4} rad/s (Tn {:.2} s, {:+.1} %) and pitch at {:.4} rad/s \
-             (Tn {:.2} s, {:+.1} %), because sway-roll and surge-pitch inertia coupling (M(2,4), M(1,5)) lowers the \
-             effective rotational inertia; heave moves {:+.2} %, surge/sway/yaw time constants {:.1}/{:.1}/{:.1} s are \
-             unchanged. Formulas confirmed by the eigenvalues of the diagonal-only system (max rel. diff {:.1e}); \
-             controls rejected: the seed's damaged heave mass gives {:.3} rad/s, M_RB without added mass {:.0} s.",
-            t_full[0],
-            t_full[1],
-            t_full[2],
-            100.0 * full_t_err,
-            w_full[0],
-            w_full[1],
-            w_full[2],
-            w_printed[0],
-            period(w_full[0]),
-            period(w_full[1]),
-            period(w_full[2]),
-            z_full[0],
-            z_full[1],
-            z_full[2],
-            w_full[0] * (1.0 - z_full[0] * z_full[0]).sqrt(),
-            cw_full[1],
-            period(cw_full[1]),
-            shift(1),
-            cw_full[2],
-            period(cw_full[2]),
-            shift(2),
-            shift(0),
-            ct_full[0],
-            ct_full[1],
-            ct_full[2],
-            formula_err,
-            w_seed_heave,
-            t_no_added_mass
-        ),
+        super::prose::render(
+            "Decoupled: surge/sway/yaw time constants {t1} s, {t2} s, {t6} s (poles -0.00909, -1/230, -0.0125); \
+             heave/roll/pitch natural frequencies {w3}, {w4}, {w5} rad/s (no periods given)",
+            &[],
+            &[("t1", guide_t[0]), ("t2", guide_t[1]), ("t6", guide_t[2]), ("w3", guide_w[0]), ("w4", guide_w[1]), ("w5", guide_w[2])],
+        )?,
+        "",
     )
     .with("printed_T_surge_s", t_printed[0])
     .with("printed_T_sway_s", t_printed[1])
@@ -230,6 +195,25 @@ fn check_2a() -> CheckResult {
     .with("formula_vs_diagonal_eig_max_rel", formula_err)
     .with("control_seed_heave_wn", w_seed_heave)
     .with("control_no_added_mass_T_surge_s", t_no_added_mass)
+    .keel_from(
+        "The guide's numbers are those of the printed Appendix A, whose one-significant-digit D(1,1)=0.0004e9 and \
+         D(2,2)=0.0003e9 inflate surge and sway: at full precision T = {full_T_surge_s:.1} s, {full_T_sway_s:.1} s, \
+         {full_T_yaw_s:.1} s (surge, sway, yaw; guide off by {guide_T_max_rel_error_vs_full:.0%} % at worst). \
+         Heave/roll/pitch: wn = {full_wn_heave:.4}, {full_wn_roll:.4}, {full_wn_pitch:.4} rad/s (printed heave \
+         {printed_wn_heave:.4}), natural periods Tn = {full_Tn_heave_s:.2}, {full_Tn_roll_s:.2}, {full_Tn_pitch_s:.2} s, \
+         damping ratios {full_zeta_heave:.3}, {full_zeta_roll:.3}, {full_zeta_pitch:.3}; heave's sqrt(G/M) is the \
+         undamped frequency, the damped one is {damped_heave:.4} rad/s. Decoupling is not adequate for roll and pitch: \
+         the 12-state eigenvalues (faer) put roll at {coupled_full_wn_roll:.4} rad/s (Tn {coupled_full_Tn_roll_s:.2} s, \
+         {coupled_shift_roll_pct:+.1} %) and pitch at {coupled_full_wn_pitch:.4} rad/s (Tn \
+         {coupled_full_Tn_pitch_s:.2} s, {coupled_shift_pitch_pct:+.1} %), because sway-roll and surge-pitch inertia \
+         coupling (M(2,4), M(1,5)) lowers the effective rotational inertia; heave moves \
+         {coupled_shift_heave_pct:+.2} %, surge/sway/yaw time constants {coupled_full_T_surge_s:.1}/\
+         {coupled_full_T_sway_s:.1}/{coupled_full_T_yaw_s:.1} s are unchanged. Formulas confirmed by the eigenvalues \
+         of the diagonal-only system (max rel. diff {formula_vs_diagonal_eig_max_rel:.1e}); controls rejected: the \
+         seed's damaged heave mass gives {control_seed_heave_wn:.3} rad/s, M_RB without added mass \
+         {control_no_added_mass_T_surge_s:.0} s.",
+        &[("damped_heave", w_full[0] * (1.0 - z_full[0] * z_full[0]).sqrt())],
+    )?
     .figure({
         // Surge, sway, yaw time constants at x = 1–3; heave, roll, pitch periods at x = 4–6.
         let x = |d: f64| (1..=6).map(|i| f64::from(i) + d).collect::<Vec<f64>>();
@@ -350,19 +334,7 @@ fn check_2b() -> CheckResult {
         if confirmed { Verdict::Agrees } else { Verdict::Fails },
         "Replace nu by nu_r = [v^b - v_c^b; omega] in (34): (M_RB+M_A) nu_r' + D nu_r + G eta = tau, \
          v_c^b = R_n^b v_c^n, v_c^b' = -S(omega) v_c^b",
-        format!(
-            "Confirmed by simulation of rig-full in a 0.5 m/s current: released from rest it drifts with the current \
-             (after 3000 s |nu - v_c^b| = {body_err:.1e} m/s, |eta_dot - v_c^n| = {ned_err:.1e} m/s); spinning \
-             under a constant body load ({:.0} deg of yaw in 600 s) its track in current equals the still-water track \
-             plus v_c^n t to {inv_err:.1e} m. Eq. (40) matches central differences of R^T v_c^n to {fd_rel:.1e} \
-             (relative). Controls fail as they must: absolute velocity in the damping leaves the rig at rest \
-             (velocity error {ned_err_abs:.3} m/s = the whole current); the wrong sign of eq. (40) puts the spinning \
-             rig {inv_err_wrong:.1} m off the invariant track and is {:.0} % off the finite difference. Putting the \
-             whole M on nu_r' is exact for the rigid body only together with C_RB(nu_r), which this linear model \
-             (like the guide) leaves out.",
-            yaw_turned.to_degrees(),
-            100.0 * fd_rel_wrong
-        ),
+        "",
     )
     .with("current_speed_mps", vc)
     .with("drift_body_velocity_error_mps", body_err)
@@ -373,6 +345,19 @@ fn check_2b() -> CheckResult {
     .with("control_absolute_damping_ned_velocity_error_mps", ned_err_abs)
     .with("control_wrong_sign_track_error_m", inv_err_wrong)
     .with("control_wrong_sign_fd_rel_error", fd_rel_wrong)
+    .keel_from(
+        "Confirmed by simulation of rig-full in a 0.5 m/s current: released from rest it drifts with the current \
+         (after 3000 s |nu - v_c^b| = {drift_body_velocity_error_mps:.1e} m/s, |eta_dot - v_c^n| = \
+         {drift_ned_velocity_error_mps:.1e} m/s); spinning under a constant body load ({yaw_turned_deg:.0} deg of yaw \
+         in 600 s) its track in current equals the still-water track plus v_c^n t to {galilean_track_error_m:.1e} m. \
+         Eq. (40) matches central differences of R^T v_c^n to {eq40_fd_max_rel_error:.1e} (relative). Controls fail \
+         as they must: absolute velocity in the damping leaves the rig at rest (velocity error \
+         {control_absolute_damping_ned_velocity_error_mps:.3} m/s = the whole current); the wrong sign of eq. (40) \
+         puts the spinning rig {control_wrong_sign_track_error_m:.1} m off the invariant track and is \
+         {control_wrong_sign_fd_rel_error:.0%} % off the finite difference. Putting the whole M on nu_r' is exact \
+         for the rigid body only together with C_RB(nu_r), which this linear model (like the guide) leaves out.",
+        &[],
+    )?
     .finding("the rig drifts with the current to {drift_ned_velocity_error_mps:.1e} m/s, and its track is the still-water track plus v_c t to {galilean_track_error_m:.1e} m")?)
 }
 
@@ -470,28 +455,7 @@ fn check_2c() -> CheckResult {
         "Assume heave, roll, pitch negligible (w = p = q = 0, J = R(psi)); M3 = 1e10*[[0.0027+0.0017,0,0],\
          [0,0.0027+0.0042,-0.0014],[0,-0.0014,3.7192+3.2049]], D3 = 1e9*[[0.0004,0,0],[0,0.0003,-0.0002],\
          [0,-0.0002,0.8656]]",
-        format!(
-            "Agrees with the printed Appendix A entry by entry (max difference {m_off:.1e} / {d_off:.1e} of a printed \
-             digit), signs included: M3(2,3) = M3(3,2) = m x_g < 0 with x_g = {x_g:.2} m (CG aft of CO; z_g = \
-             {z_g:.1} m), no added mass in (2,3). At full precision M3(2,3) = {:.4e}, D3 = diag({:.4e}, {:.4e}, \
-             {:.4e}) with D3(2,3) = {:.4e}: the printed one-digit entries are off by up to {:.0} %. The reduction \
-             drops the sway-roll coupling (M(2,4), D(2,4)), which barely matters for slow horizontal motion: under \
-             a 100 kN sway step (600 s) the 6-DOF rig rolls at most {:.3} deg and its sway velocity departs from \
-             the 3-DOF model by at most {:.1} % (yaw rate {:.1} %); both tend to v = D3^-1 tau = {v_ss:.4} m/s \
-             (static heel {:.4} deg). The coupling matters for roll and pitch themselves (2a), not for the plane. Controls rejected: heave \
-             rows instead of yaw differ by {control_wrong_rows:.0} printed digits, a flipped M3(2,3) by \
-             {control_flipped:.0}.",
-            f3.m[(1, 2)],
-            f3.d[(0, 0)],
-            f3.d[(1, 1)],
-            f3.d[(2, 2)],
-            f3.d[(1, 2)],
-            100.0 * worst_rel,
-            phi_max.to_degrees(),
-            100.0 * dv_max / v3_max,
-            100.0 * dr_max / r3_max,
-            phi_static.to_degrees()
-        ),
+        "",
     )
     .with("printed_M3_max_diff_printed_digits", m_off)
     .with("printed_D3_max_diff_printed_digits", d_off)
@@ -512,6 +476,21 @@ fn check_2c() -> CheckResult {
     .with("sway_step_steady_v_mps", v_ss)
     .with("control_wrong_rows_printed_digits", control_wrong_rows)
     .with("control_flipped_sign_printed_digits", control_flipped)
+    .keel_from(
+        "Agrees with the printed Appendix A entry by entry (max difference {printed_M3_max_diff_printed_digits:.1e} / \
+         {printed_D3_max_diff_printed_digits:.1e} of a printed digit), signs included: M3(2,3) = M3(3,2) = m x_g < 0 \
+         with x_g = {x_g_m:.2} m (CG aft of CO; z_g = {z_g_m:.1} m), no added mass in (2,3). At full precision \
+         M3(2,3) = {full_M3_23:.4e}, D3 = diag({full_D3_11:.4e}, {full_D3_22:.4e}, {full_D3_33:.4e}) with D3(2,3) = \
+         {full_D3_23:.4e}: the printed one-digit entries are off by up to {guide_vs_full_worst_rel_error:.0%} %. The \
+         reduction drops the sway-roll coupling (M(2,4), D(2,4)), which barely matters for slow horizontal motion: \
+         under a 100 kN sway step (600 s) the 6-DOF rig rolls at most {sway_step_peak_roll_deg:.3} deg and its sway \
+         velocity departs from the 3-DOF model by at most {sway_step_6dof_vs_3dof_max_rel_dv:.1%} % (yaw rate \
+         {sway_step_6dof_vs_3dof_max_rel_dr:.1%} %); both tend to v = D3^-1 tau = {sway_step_steady_v_mps:.4} m/s \
+         (static heel {static_heel_deg:.4} deg). The coupling matters for roll and pitch themselves (2a), not for the \
+         plane. Controls rejected: heave rows instead of yaw differ by {control_wrong_rows_printed_digits:.0} printed \
+         digits, a flipped M3(2,3) by {control_flipped_sign_printed_digits:.0}.",
+        &[("static_heel_deg", phi_static.to_degrees())],
+    )?
     .finding("M3 and D3 match Appendix A digit for digit; the dropped sway-roll coupling changes sway velocity by {sway_step_6dof_vs_3dof_max_rel_dv:.1%} %")?)
 }
 

@@ -146,22 +146,7 @@ fn check_3c() -> CheckResult {
     Ok(Outcome::new(
         verdict,
         "chi_d = arctan(v_d(2)/v_d(1)) (eq. 69) to the heading loop, |v_d| to the speed loop; the ship tracks the target",
-        format!(
-            "the scheme works, the course formula does not: eq. (69) is wrong by exactly 180 deg for {:.1} % of all \
-             directions (every v_d with a southward component); chi_d = atan2(v_E, v_N) is required. With atan2 the \
-             Nomoto/surge closed loop reaches the target from every one of 8 target courses (final range <= {max_range:.1e} m, \
-             within 10 m after <= {max_t10:.0} s, course error <= {max_course_err:.1e} deg, speed error <= {max_speed_err:.1e} m/s); \
-             a target on a 0.005 rad/s turn is followed with a steady lag of {:.1} m. Control cases: with the guide's arctan \
-             {guide_diverged}/8 runs never reach the target (final range up to {guide_max_range:.0} m); a heading loop with \
-             2*zeta*omega0 = {slow_ratio:.2} x U_max/Delta loses it (final range {:.0} m) — stability needs 2*zeta*omega0 > U_max/Delta. \
-             Outside the guide's no-current assumption, a 0.5 m/s current leaves a standing miss of {:.1} m with \
-             psi_d = chi_d; commanding the water-relative velocity v_d - v_c removes it ({:.1e} m)",
-            100.0 * wrong_frac,
-            st.final_range,
-            ss.final_range,
-            sc.final_range,
-            scc.final_range
-        ),
+        "",
     )
     .with("guide_arctan_wrong_fraction", wrong_frac)
     .with("guide_arctan_max_error_deg", max_err_deg)
@@ -176,6 +161,22 @@ fn check_3c() -> CheckResult {
     .with("control_slow_heading_final_range_m", ss.final_range)
     .with("current_0p5_uncompensated_final_range_m", sc.final_range)
     .with("current_0p5_compensated_final_range_m", scc.final_range)
+    .keel_from(
+        "the scheme works, the course formula does not: eq. (69) is wrong by exactly 180 deg for \
+         {guide_arctan_wrong_fraction:.1%} % of all directions (every v_d with a southward component); chi_d = \
+         atan2(v_E, v_N) is required. With atan2 the Nomoto/surge closed loop reaches the target from every one of \
+         {courses} target courses (final range <= {max_final_range_m:.1e} m, within 10 m after <= \
+         {max_time_within_10m_s:.0} s, course error <= {max_final_course_error_deg:.1e} deg, speed error <= \
+         {max_final_speed_error_mps:.1e} m/s); a target on a {turn_rate} rad/s turn is followed with a steady lag of \
+         {turning_target_final_range_m:.1} m. Control cases: with the guide's arctan \
+         {control_guide_arctan_runs_not_converged}/{courses} runs never reach the target (final range up to \
+         {control_guide_arctan_max_final_range_m:.0} m); a heading loop with 2*zeta*omega0 = {slow_ratio:.2} x \
+         U_max/Delta loses it (final range {control_slow_heading_final_range_m:.0} m) — stability needs \
+         2*zeta*omega0 > U_max/Delta. Outside the guide's no-current assumption, a 0.5 m/s current leaves a standing \
+         miss of {current_0p5_uncompensated_final_range_m:.1} m with psi_d = chi_d; commanding the water-relative \
+         velocity v_d - v_c removes it ({current_0p5_compensated_final_range_m:.1e} m)",
+        &[("courses", courses.len() as f64), ("turn_rate", turn.target.turn_rate), ("slow_ratio", slow_ratio)],
+    )?
     .figure(
         Figure::time(
             "3c_course_error",
@@ -363,36 +364,7 @@ fn check_3d() -> CheckResult {
     Ok(Outcome::new(
         verdict,
         "the ship settles 100 m in front of the target on the same course",
-        format!(
-            "that point is the loop's only equilibrium for U_t > 0, but it is stable only under conditions the guide \
-             does not state: because R(psi) turns the aim point with the SHIP's heading, a heading change dpsi moves \
-             the aim point sideways by L*dpsi, feeding back into chi_d with gain g = U_max*L/(Delta*U_t). Linearizing \
-             with the heading loop psi'' + 2 zeta w psi' + w^2 (psi - chi_d) = 0 gives \
-             s^3 + 2 zeta w s^2 + w^2 (1-g) s + w^2 U_max/Delta: stable iff g < 1 and 2 zeta w (1-g) > U_max/Delta. \
-             Simulation sweep (U_t 0.5-3 m/s, U_max 1-3 m/s, Delta 50-400 m, w 0.03-0.3 rad/s; {} runs): it settles in \
-             {} runs and the criterion predicts every one of the {} clear-cut runs ({} marginal); otherwise the ship orbits \
-             the target at {:.0}-{:.0} m and never settles. Example U_t = 1.5, U_max = 2: Delta = 300 m (g = 0.44) settles \
-             at ({:.1}, {:.1}) m in the target frame; Delta = 100 m (g = 1.33) keeps circling (spread {:.0} m). A target at \
-             rest has no 'same course' but a whole circle of equilibria (100 m off, target dead astern, any heading), \
-             none of them attracting: from 3 starts the ship ends circling the target at {:.0}-{:.0} m. An aim point \
-             rotated by the TARGET's course R(chi_t) removes the feedback (g = 0): settles in {}/{} runs, all predicted by \
-             2 zeta w > U_max/Delta, including Delta = 100 m at ({:.1}, {:.1}) m",
-            ship.runs,
-            ship.settled,
-            decided(&ship),
-            ship.marginal,
-            ship.orbit_range_min,
-            ship.orbit_range_max,
-            sg.final_relative[0],
-            sg.final_relative[1],
-            sb.tail_spread,
-            rest_range_min,
-            rest_range_max,
-            tgt.settled,
-            tgt.runs,
-            sbt.final_relative[0],
-            sbt.final_relative[1],
-        ),
+        "",
     )
     .with("sweep_runs", ship.runs as f64)
     .with("ship_heading_settled_runs", ship.settled as f64)
@@ -411,6 +383,31 @@ fn check_3d() -> CheckResult {
     .with("target_at_rest_final_range_min_m", rest_range_min)
     .with("target_at_rest_final_range_max_m", rest_range_max)
     .with("target_at_rest_tail_spread_min_m", rest_spread_min)
+    .keel_from(
+        "that point is the loop's only equilibrium for U_t > 0, but it is stable only under conditions the guide \
+         does not state: because R(psi) turns the aim point with the SHIP's heading, a heading change dpsi moves \
+         the aim point sideways by L*dpsi, feeding back into chi_d with gain g = U_max*L/(Delta*U_t). Linearizing \
+         with the heading loop psi'' + 2 zeta w psi' + w^2 (psi - chi_d) = 0 gives \
+         s^3 + 2 zeta w s^2 + w^2 (1-g) s + w^2 U_max/Delta: stable iff g < 1 and 2 zeta w (1-g) > U_max/Delta. \
+         Simulation sweep (U_t 0.5-3 m/s, U_max 1-3 m/s, Delta 50-400 m, w 0.03-0.3 rad/s; {sweep_runs} runs): it \
+         settles in {ship_heading_settled_runs} runs and the criterion predicts every one of the {decided} clear-cut \
+         runs ({ship_heading_marginal_runs} marginal); otherwise the ship orbits the target at \
+         {orbit_range_min_m:.0}-{orbit_range_max_m:.0} m and never settles. Example U_t = 1.5, U_max = 2: Delta = \
+         300 m (g = 0.44) settles at ({example_g044_rel_along_m:.1}, {example_g044_rel_cross_m:.1}) m in the target \
+         frame; Delta = 100 m (g = 1.33) keeps circling (spread {example_g133_tail_spread_m:.0} m). A target at rest \
+         has no 'same course' but a whole circle of equilibria (100 m off, target dead astern, any heading), none of \
+         them attracting: from 3 starts the ship ends circling the target at \
+         {target_at_rest_final_range_min_m:.0}-{target_at_rest_final_range_max_m:.0} m. An aim point rotated by the \
+         TARGET's course R(chi_t) removes the feedback (g = 0): settles in {target_course_settled_runs}/{target_runs} \
+         runs, all predicted by 2 zeta w > U_max/Delta, including Delta = 100 m at ({target_aim_along:.1}, \
+         {target_aim_cross:.1}) m",
+        &[
+            ("decided", decided(&ship) as f64),
+            ("target_runs", tgt.runs as f64),
+            ("target_aim_along", sbt.final_relative[0]),
+            ("target_aim_cross", sbt.final_relative[1]),
+        ],
+    )?
     .figure(stability_map(&ship))
     .finding("stable only if g < 1 and 2ζω(1 − g) > U_max/Δ: settles in {ship_heading_settled_runs} of {sweep_runs} runs, all {ship_heading_prediction_agrees} clear-cut ones predicted")?)
 }

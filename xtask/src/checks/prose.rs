@@ -7,7 +7,8 @@
 //! with the same spec, so a template reads like the `format!` string it
 //! replaces and renders to the same bytes.
 //!
-//! Specs: none (`{x}`, `Display`), `.N` (`{x:.3}`, N decimals), `.Ne` and `e`
+//! Specs: none (`{x}`, `Display`), `.N` (`{x:.3}`, N decimals), `+.N`
+//! (`{x:+.1}`, N decimals with the sign always shown), `.Ne` and `e`
 //! (`{x:.1e}`, `{x:e}`, scientific), and one that `format!` lacks: `.N%`
 //! (`{x:.1%}`), the fraction `x` as a percentage, i.e. `format!("{:.1}", 100.0 * x)`
 //! (the template writes the `%` sign itself). `{{` and `}}` are literal braces. A name
@@ -24,7 +25,7 @@ pub enum ProseError {
         /// The name in braces.
         name: String,
     },
-    /// The spec after `:` is not one of `.N`, `.Ne`, `e`, `.N%`.
+    /// The spec after `:` is not one of `.N`, `+.N`, `.Ne`, `e`, `.N%`.
     #[error("prose template `{{{name}:{spec}}}`: unsupported format spec `{spec}`")]
     BadSpec {
         /// The name in braces.
@@ -45,6 +46,7 @@ pub enum ProseError {
 enum Spec {
     Display,
     Fixed(usize),
+    SignedFixed(usize),
     Percent(usize),
     Exp(Option<usize>),
 }
@@ -54,6 +56,9 @@ fn parse_spec(name: &str, spec: Option<&str>) -> Result<Spec, ProseError> {
     let Some(spec) = spec else { return Ok(Spec::Display) };
     if spec == "e" {
         return Ok(Spec::Exp(None));
+    }
+    if let Some(digits) = spec.strip_prefix("+.") {
+        return digits.parse().map(Spec::SignedFixed).map_err(|_| bad());
     }
     let digits = spec.strip_prefix('.').ok_or_else(bad)?;
     let (digits, kind): (&str, fn(usize) -> Spec) = if let Some(d) = digits.strip_suffix('e') {
@@ -72,6 +77,7 @@ fn format_value(v: f64, spec: Spec) -> String {
     match spec {
         Spec::Display => format!("{v}"),
         Spec::Fixed(n) => format!("{v:.n$}"),
+        Spec::SignedFixed(n) => format!("{v:+.n$}"),
         Spec::Percent(n) => format!("{:.n$}", 100.0 * v),
         Spec::Exp(None) => format!("{v:e}"),
         Spec::Exp(Some(n)) => format!("{v:.n$e}"),
@@ -85,6 +91,22 @@ fn format_value(v: f64, spec: Spec) -> String {
 /// # Errors
 /// [`ProseError`] for an unknown name, an unsupported spec or an unbalanced brace.
 pub fn render(template: &str, evidence: &[(String, f64)], extra: &[(&str, f64)]) -> Result<String, ProseError> {
+    render_with_text(template, evidence, extra, &[])
+}
+
+/// [`render`], with `text` as a last place to look up a name written without a
+/// spec: words a sentence shows that are not numbers (a list of matrix entries,
+/// a permutation), so the sentence can still be one template.
+///
+/// # Errors
+/// [`ProseError`] for an unknown name, a spec on a text name, an unsupported
+/// spec or an unbalanced brace.
+pub fn render_with_text(
+    template: &str,
+    evidence: &[(String, f64)],
+    extra: &[(&str, f64)],
+    text: &[(&str, &str)],
+) -> Result<String, ProseError> {
     let mut out = String::with_capacity(template.len() + 16);
     let mut rest = template;
     let mut offset = 0;
@@ -107,14 +129,19 @@ pub fn render(template: &str, evidence: &[(String, f64)], extra: &[(&str, f64)])
             Some((n, s)) => (n, Some(s)),
             None => (field, None),
         };
-        let spec = parse_spec(name, spec)?;
         let value = evidence
             .iter()
             .find(|(k, _)| k == name)
             .map(|(_, v)| *v)
-            .or_else(|| extra.iter().find(|(k, _)| *k == name).map(|(_, v)| *v))
-            .ok_or_else(|| ProseError::UnknownName { name: name.into() })?;
-        out.push_str(&format_value(value, spec));
+            .or_else(|| extra.iter().find(|(k, _)| *k == name).map(|(_, v)| *v));
+        match (value, text.iter().find(|(k, _)| *k == name)) {
+            (Some(value), _) => out.push_str(&format_value(value, parse_spec(name, spec)?)),
+            (None, Some((_, words))) => match spec {
+                None => out.push_str(words),
+                Some(spec) => return Err(ProseError::BadSpec { name: name.into(), spec: spec.into() }),
+            },
+            (None, None) => return Err(ProseError::UnknownName { name: name.into() }),
+        }
         rest = &after[end + 1..];
         offset += i + 1 + end + 1;
     }
@@ -152,10 +179,23 @@ mod tests {
         assert_eq!(render("{b}", &e, &[]), Err(ProseError::UnknownName { name: "b".into() }));
         assert_eq!(render("{a:>8}", &e, &[]), Err(ProseError::BadSpec { name: "a".into(), spec: ">8".into() }));
         assert_eq!(render("{a:.x}", &e, &[]), Err(ProseError::BadSpec { name: "a".into(), spec: ".x".into() }));
+        assert_eq!(render("{a:+e}", &e, &[]), Err(ProseError::BadSpec { name: "a".into(), spec: "+e".into() }));
         assert_eq!(render("x {a", &e, &[]), Err(ProseError::Unbalanced { at: 2 }));
         assert_eq!(render("x } y", &e, &[]), Err(ProseError::Unbalanced { at: 2 }));
         // Control: the same template with the name present renders.
         assert_eq!(render("{a:.2}", &e, &[]).unwrap(), "1.00");
+    }
+
+    #[test]
+    fn text_fills_names_without_a_spec() {
+        let e = ev(&[("n", 2.0)]);
+        let got = render_with_text("{n} entries {list}", &e, &[], &[("list", "(1,2) (3,4)")]).unwrap();
+        assert_eq!(got, "2 entries (1,2) (3,4)");
+        // Control: text takes no number format.
+        assert_eq!(
+            render_with_text("{list:.1}", &e, &[], &[("list", "x")]),
+            Err(ProseError::BadSpec { name: "list".into(), spec: ".1".into() })
+        );
     }
 
     proptest! {
@@ -167,6 +207,7 @@ mod tests {
             prop_assert_eq!(render(&format!("{{v:.{n}}}"), &e, &[]).unwrap(), format!("{v:.n$}"));
             prop_assert_eq!(render(&format!("<{{v:.{n}e}}>"), &e, &[]).unwrap(), format!("<{v:.n$e}>"));
             prop_assert_eq!(render("{v:e}", &e, &[]).unwrap(), format!("{v:e}"));
+            prop_assert_eq!(render(&format!("{{v:+.{n}}}"), &e, &[]).unwrap(), format!("{v:+.n$}"));
             prop_assert_eq!(render(&format!("{{v:.{n}%}} %"), &e, &[]).unwrap(), format!("{:.n$} %", 100.0 * v));
         }
     }
