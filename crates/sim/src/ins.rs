@@ -375,36 +375,6 @@ pub struct InsRun {
     pub filter: InsGnss,
     /// The observer at the end of the run.
     pub observer: HeadingObserver,
-    /// Column-major copy of `samples`, built on the first [`signal`](Self::signal) call.
-    columns: std::sync::OnceLock<Vec<Vec<f64>>>,
-}
-
-impl InsRun {
-    /// Transitional: the column `name` of [`InsSample`] as a series (empty
-    /// for an unknown name). Kept only for the reliability tests that are
-    /// being split in another change; new code reads the fields of
-    /// [`samples`](Self::samples).
-    #[doc(hidden)]
-    pub fn signal(&self, name: &str) -> &[f64] {
-        use crate::Sample;
-        let columns = InsSample::columns(());
-        let Some(i) = columns.iter().position(|c| c.name == name) else {
-            return &[];
-        };
-        let all = self.columns.get_or_init(|| {
-            let mut cols = vec![Vec::with_capacity(self.samples.len()); columns.len()];
-            let mut row = Vec::new();
-            for s in &self.samples {
-                row.clear();
-                s.values(&mut row);
-                for (c, v) in cols.iter_mut().zip(&row) {
-                    c.push(*v);
-                }
-            }
-            cols
-        });
-        all.get(i).map_or(&[][..], Vec::as_slice)
-    }
 }
 
 /// The filter and the observer at the end of a streamed run.
@@ -429,7 +399,7 @@ impl InsScenario {
     pub fn run(&self) -> Result<InsRun, InsScenarioError> {
         let (mut samples, mut epochs) = (Vec::new(), Vec::new());
         let end = self.run_into(&mut samples, &mut epochs)?;
-        Ok(InsRun { samples, epochs, filter: end.filter, observer: end.observer, columns: std::sync::OnceLock::new() })
+        Ok(InsRun { samples, epochs, filter: end.filter, observer: end.observer })
     }
 
     /// Runs the scenario once (deterministic for a given seed), handing each
