@@ -1,7 +1,7 @@
 //! Allocation benchmarks: the pseudo-inverse (goal < 50 ns), the constrained
-//! solve (`alloc_constrained`, goal: no regression from 5.5 µs median) and
-//! the rate-aware solve with forbidden sectors and a power limit
-//! (`alloc_rate_aware`, goal ≤ 20 µs median).
+//! solve (`alloc_constrained`, goal ≤ 50 µs) and the rate-aware solve with
+//! forbidden sectors and a power limit (`alloc_rate_aware`, goal ≤ 20 µs
+//! median). The latest medians are in `docs/performance.md`.
 #![allow(clippy::unwrap_used, missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};

@@ -1,13 +1,12 @@
-//! Trigonometry for hot loops: a table-reduced `sin_cos` and `atan2`, both
-//! within a few units in the last place of the platform's libm and about a
-//! third of its cost for the angles a vessel simulation meets (`|x| ≤ 10⁵`
-//! rad; anything else goes to libm).
+//! Trigonometry for hot loops: a table-reduced `sin_cos` and `atan2`, within
+//! 4 and 2 units in the last place of the platform's libm respectively (the
+//! tests state and check the bounds) and cheaper than libm for the angles a
+//! vessel simulation meets (`|x| ≤ 10⁵` rad; anything else goes to libm).
 //!
 //! Why they exist: one closed-loop DP step evaluates R(Θ) of the rig, R(ψ) in
 //! the controller, the direction of each azimuth and one `atan2` per azimuth
-//! to extract its angle. Measured with callgrind, glibc's `sincos` costs
-//! 100–180 instructions and its `atan2` about 130; these cost 45–65. Both are
-//! branch-light, allocation-free and `#[inline]`. [`atan2_lanes`] and
+//! to extract its angle (what that costs is in `docs/performance.md`). Both
+//! are branch-light, allocation-free and `#[inline]`. [`atan2_lanes`] and
 //! [`sin_cos_lanes`] do the same for several arguments at once (the azimuths
 //! of a rig), two lanes to an SSE2 register, with the same bits as [`atan2`]
 //! and [`sin_cos`] lane by lane.
@@ -378,43 +377,6 @@ mod tests {
         }
     }
 
-    /// `atan2` as it was before the lane kernel (table lookup, branches for
-    /// the octant), kept verbatim to show the restructured one gives the same
-    /// bits.
-    fn atan2_before_lanes(y: f64, x: f64) -> f64 {
-        const ATAN_QUARTERS: [f64; 5] =
-            [0.0, 0.244_978_663_126_864_14, 0.463_647_609_000_806_1, 0.643_501_108_793_284_4, PI / 4.0];
-        let (ax, ay) = (x.abs(), y.abs());
-        let (num, den) = if ay > ax { (ax, ay) } else { (ay, ax) };
-        if !(den > 0.0 && den.is_finite()) {
-            return y.atan2(x);
-        }
-        let q = 4.0 * num;
-        let k = usize::from(q > 0.5 * den)
-            + usize::from(q > 1.5 * den)
-            + usize::from(q > 2.5 * den)
-            + usize::from(q > 3.5 * den);
-        let c = k as f64 * 0.25;
-        let u = (num - c * den) / (den + c * num);
-        let w = u * u;
-        let w2 = w * w;
-        let w4 = w2 * w2;
-        let p01 = 1.0 - w * (1.0 / 3.0);
-        let p23 = 1.0 / 5.0 - w * (1.0 / 7.0);
-        let p45 = 1.0 / 9.0 - w * (1.0 / 11.0);
-        let p67 = 1.0 / 13.0 - w * (1.0 / 15.0);
-        let poly = (p01 + w2 * p23) + w4 * ((p45 + w2 * p67) + w4 * (1.0 / 17.0));
-        let series = u * poly;
-        let mut a = ATAN_QUARTERS[k] + series;
-        if ay > ax {
-            a = (FRAC_PI_2 - a) + FRAC_PI_2_LO;
-        }
-        if x.is_sign_negative() {
-            a = (PI - a) + 2.0 * FRAC_PI_2_LO;
-        }
-        a.copysign(y)
-    }
-
     /// Values that exercise every branch of `atan2`: signed zeros, ±∞, NaNs
     /// of both signs, subnormals, the extremes, and magnitudes whose ratios
     /// fall exactly on the quarter boundaries t = 1/8, 3/8, 5/8, 7/8 and t = 1.
@@ -441,20 +403,6 @@ mod tests {
         }
     }
 
-    /// A finite, non-zero vector whose larger magnitude lies outside
-    /// `[2⁻¹⁰⁰⁰, 2¹⁰⁰⁰]`: where the old reduction went wrong, now libm's.
-    fn extreme(y: f64, x: f64) -> bool {
-        let m = x.abs().max(y.abs());
-        m.is_finite() && m > 0.0 && !(REDUCE_TINY..=REDUCE_HUGE).contains(&m)
-    }
-
-    /// The same bits as the kernel before the lane version, except for the
-    /// extreme magnitudes, where the result is libm's exactly.
-    fn assert_as_before(y: f64, x: f64) {
-        let want = if extreme(y, x) { y.atan2(x) } else { atan2_before_lanes(y, x) };
-        assert_eq!(atan2(y, x).to_bits(), want.to_bits(), "atan2({y}, {x})");
-    }
-
     #[test]
     fn atan2_of_extreme_magnitudes_is_libm() {
         // The old kernel's reduction overflowed or rounded here by up to 0.55 rad.
@@ -468,23 +416,53 @@ mod tests {
         assert!((atan2(REDUCE_TINY, REDUCE_TINY) - PI / 4.0).abs() < 1e-15);
     }
 
+    /// The distance from `ours` to `libm` in units in the last place of `libm`
+    /// (the spacing of f64 at `libm`'s magnitude); 0 when both are the same
+    /// NaN-ness or equal.
+    fn ulp_error(ours: f64, libm: f64) -> f64 {
+        if ours == libm || (ours.is_nan() && libm.is_nan()) {
+            return 0.0;
+        }
+        let m = libm.abs();
+        let spacing = if m == 0.0 { 5e-324 } else { m.next_up() - m };
+        (ours - libm).abs() / spacing
+    }
+
+    /// Bound: `atan2` is within 2 ulp of libm's over the whole circle and over
+    /// magnitudes from 2⁻¹⁰⁸⁰ to 2¹⁰²⁰ (the measured maximum is in the
+    /// message), and at every special combination it has libm's sign and
+    /// NaN-ness.
     #[test]
-    fn atan2_gives_the_same_bits_as_before_the_lane_kernel() {
+    fn atan2_is_within_two_ulp_of_libm() {
+        const BOUND: f64 = 2.0;
+        let mut worst = (0.0_f64, 0.0, 0.0);
+        let mut note = |y: f64, x: f64| {
+            let (a, b) = (atan2(y, x), y.atan2(x));
+            assert_eq!(a.is_nan(), b.is_nan(), "atan2({y}, {x}) = {a}, libm {b}");
+            if !b.is_nan() {
+                assert_eq!(a.is_sign_negative(), b.is_sign_negative(), "sign of atan2({y}, {x})");
+            }
+            let e = ulp_error(a, b);
+            if e > worst.0 {
+                worst = (e, y, x);
+            }
+        };
         let specials = atan2_special_values();
         for &y in &specials {
             for &x in &specials {
-                assert_as_before(y, x);
+                note(y, x);
             }
         }
-        // A grid over the circle and over magnitudes from 2⁻¹⁰⁸⁰ to 2¹⁰²⁰.
         for e in (-1080..=1020).step_by(20) {
             let r = 2f64.powi(e);
             for i in 0..2000 {
                 let (s, c) = (f64::from(i) * (PI / 1000.0) - PI).sin_cos();
-                let (y, x) = (r * s, r * c);
-                assert_as_before(y, x);
+                note(r * s, r * c);
             }
         }
+        assert!(worst.0 <= BOUND, "atan2 is {} ulp from libm at ({}, {}), bound {BOUND}", worst.0, worst.1, worst.2);
+        // Control: the measure sees a one-ulp nudge.
+        assert_eq!(ulp_error(1.0f64.next_up(), 1.0), 1.0);
     }
 
     #[test]
@@ -514,7 +492,6 @@ mod tests {
             let lanes = atan2_lanes(&y, &x);
             for i in 0..4 {
                 prop_assert_eq!(lanes[i].to_bits(), atan2(y[i], x[i]).to_bits(), "lane {} of {:?}, {:?}", i, y, x);
-                assert_as_before(y[i], x[i]);
             }
         }
 
@@ -529,8 +506,6 @@ mod tests {
             for i in 0..4 {
                 let (ss, sc) = sin_cos(x[i]);
                 prop_assert_eq!((s[i].to_bits(), c[i].to_bits()), (ss.to_bits(), sc.to_bits()), "lane {} of {:?}", i, x);
-                let (os, oc) = sin_cos_before_lanes(x[i]);
-                prop_assert_eq!((ss.to_bits(), sc.to_bits()), (os.to_bits(), oc.to_bits()));
             }
         }
 
@@ -544,24 +519,6 @@ mod tests {
                 prop_assert_eq!(lanes[i].to_bits(), atan2(y[i], x[i]).to_bits(), "lane {} of {:?}, {:?}", i, y, x);
             }
         }
-    }
-
-    /// `sin_cos` as it was before the lane kernel, kept verbatim to show the
-    /// shared helpers give the same bits.
-    fn sin_cos_before_lanes(x: f64) -> (f64, f64) {
-        if x.abs() <= PI_8_A * 0.5 {
-            return series(x);
-        }
-        if x.abs().partial_cmp(&REDUCE_MAX) != Some(std::cmp::Ordering::Less) {
-            return x.sin_cos();
-        }
-        let shifted = x * (8.0 / PI) + ROUNDER;
-        let k = shifted - ROUNDER;
-        let r = ((x - k * PI_8_A) - k * PI_8_B) - k * PI_8_C;
-        let i = (shifted.to_bits() & 15) as usize;
-        let (sa, ca) = (SIN_EIGHTHS[i], SIN_EIGHTHS[(i + 4) & 15]);
-        let (sr, cr) = series(r);
-        (sa * cr + ca * sr, ca * cr - sa * sr)
     }
 
     /// Angles at every branch of `sin_cos`: signed zeros, subnormals, the
@@ -588,17 +545,30 @@ mod tests {
         }
     }
 
+    /// Bound: `sin_cos` is within 4 ulp of libm's for |x| ≤ 10⁵ (the table
+    /// points, their neighbours, every branch boundary and a grid over
+    /// ±10⁵ rad; the measured maximum is in the message; the largest errors
+    /// are where sin or cos is near a zero, so its ulp is small), and is
+    /// libm's own beyond.
     #[test]
-    fn sin_cos_gives_the_same_bits_as_before_the_lane_kernel() {
+    fn sin_cos_is_within_four_ulp_of_libm() {
+        const BOUND: f64 = 4.0;
+        let mut worst = (0.0_f64, 0.0);
+        let mut note = |x: f64| {
+            let ((s, c), (ls, lc)) = (sin_cos(x), x.sin_cos());
+            let e = ulp_error(s, ls).max(ulp_error(c, lc));
+            if e > worst.0 {
+                worst = (e, x);
+            }
+        };
         for &x in &sin_cos_special_values() {
-            let ((s, c), (os, oc)) = (sin_cos(x), sin_cos_before_lanes(x));
-            assert_eq!((s.to_bits(), c.to_bits()), (os.to_bits(), oc.to_bits()), "sin_cos({x})");
+            note(x);
         }
-        for i in -200_000..=200_000 {
-            let x = f64::from(i) * 0.51e-3; // ±102 rad
-            let ((s, c), (os, oc)) = (sin_cos(x), sin_cos_before_lanes(x));
-            assert_eq!((s.to_bits(), c.to_bits()), (os.to_bits(), oc.to_bits()), "sin_cos({x})");
+        for i in -400_000..=400_000 {
+            note(f64::from(i) * 0.25); // ±10⁵ rad
+            note(f64::from(i) * 1e-5); // ±4 rad: every octant, both branches
         }
+        assert!(worst.0 <= BOUND, "sin_cos is {} ulp from libm at {}, bound {BOUND}", worst.0, worst.1);
     }
 
     #[test]

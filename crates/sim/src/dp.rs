@@ -290,7 +290,8 @@ pub enum AllocatorKind {
     PseudoInverse,
     /// Thrust limits `|F_i| ≤ F_max,i` as second-order cones
     /// ([`Constrained::solve`]): keel-allocation's specialised interior-point
-    /// method, with the conic solver clarabel as its fallback.
+    /// method, which answers every finite demand (clarabel is only its
+    /// optional test reference, never a fallback).
     Constrained,
 }
 
