@@ -223,7 +223,8 @@ fn check_2f() -> CheckResult {
     let tau_c = Vector3::new(3e5, -2e5, 3e7);
     let control_err = round_trip_error(&layout, &guide_allocation(&flipped, &tau_c, true)?, &tau_c)?;
 
-    let keel_ok = keel_max < 1e-9 && (k_fit_kn - 200.0).abs() < 1e-9 && control_err > 0.1 && signed_max < 1e-9;
+    let keel_ok =
+        keel_max < 1e-9 && (k_fit_kn - K_GUIDE_N / 1e3).abs() < 1e-9 && control_err > 0.1 && signed_max < 1e-9;
     let guide_wrong = !wrong_entries.is_empty() && guide_ok_frac < 0.99;
     let verdict = match (keel_ok, guide_wrong) {
         (false, _) => Verdict::Fails,
@@ -233,8 +234,12 @@ fn check_2f() -> CheckResult {
     let entries: Vec<String> = wrong_entries.iter().map(|&(r, c)| format!("({},{})", r + 1, c + 1)).collect();
     Ok(Outcome::new(
         verdict,
-        "k = 200; Te as eq. (52) (yaw row -20 40 -20 -40 20 -40 20 40); u_e = T^T(TT^T)^-1 tau/k; \
-         U_i = sqrt(F_x^2+F_y^2), n_i = sign(U_i) sqrt|U_i|, alpha_i = arctan(F_y/F_x)",
+        super::prose::render(
+            "k = {k_kn}; Te as eq. (52) (yaw row -20 40 -20 -40 20 -40 20 40); u_e = T^T(TT^T)^-1 tau/k; \
+             U_i = sqrt(F_x^2+F_y^2), n_i = sign(U_i) sqrt|U_i|, alpha_i = arctan(F_y/F_x)",
+            &[],
+            &[("k_kn", K_GUIDE_N / 1e3)],
+        )?,
         "",
     )
     .with("k_fit_kN", k_fit_kn)

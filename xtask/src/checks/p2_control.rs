@@ -86,8 +86,10 @@ fn check_2d() -> CheckResult {
     let wrong0 = pole_mismatch(&designed, &dp_poles(&m3, &d3, 0.0, |e, n, d| wrong.tau(e, n, d))?);
 
     let kp_asym = (kp - kp.transpose()).amax() / kp.amax();
-    let (w100, w200) = (2.0 * PI / 100.0, 2.0 * PI / 200.0);
-    let period_of_guide_upper = 2.0 * PI / 0.10;
+    // The guide's natural periods (s) and the frequency band it derives from them (rad/s).
+    let (t_lo, t_hi, guide_w_lo, guide_w_hi) = (100.0, 200.0, 0.03, 0.10);
+    let (w100, w200) = (2.0 * PI / t_lo, 2.0 * PI / t_hi);
+    let period_of_guide_upper = 2.0 * PI / guide_w_hi;
     let bandwidth_ratio =
         (1.0 - 2.0 * zeta[0].powi(2) + (4.0 * zeta[0].powi(4) - 4.0 * zeta[0].powi(2) + 2.0).sqrt()).sqrt();
 
@@ -96,8 +98,12 @@ fn check_2d() -> CheckResult {
     let verdict = if keel_ok && guide_wrong { Verdict::Erratum } else { Verdict::Fails };
     Ok(Outcome::new(
         verdict,
-        "tau = -R^T(psi)(Kd eta~' + Kp eta~) (44); Kp = M3 diag(w^2), Kd* = R^T Kd R = M3 diag(2 zeta w) - D3 (46); \
-         natural periods 100-200 s, so w = 0.03-0.10 rad/s",
+        super::prose::render(
+            "tau = -R^T(psi)(Kd eta~' + Kp eta~) (44); Kp = M3 diag(w^2), Kd* = R^T Kd R = M3 diag(2 zeta w) - D3 \
+             (46); natural periods {t_lo}-{t_hi} s, so w = {w_lo:.2}-{w_hi:.2} rad/s",
+            &[],
+            &[("t_lo", t_lo), ("t_hi", t_hi), ("w_lo", guide_w_lo), ("w_hi", guide_w_hi)],
+        )?,
         "",
     )
     .with("omega_surge_T150s", omega[0])
@@ -124,13 +130,13 @@ fn check_2d() -> CheckResult {
          {guide_eq44_worst_pole_zeta_psi60:.3}; max Re {max_re:.2e}); with both gains constant in NED the error at \
          60 deg is {guide_eq44_const_gains_pole_rel_error_psi60:.2}. Correct (heading-independent) form: \
          tau = -Kp R^T(psi) eta~ - Kd* nu, i.e. Kp_NED(psi) = R Kp R^T: poles as designed at 0 deg \
-         ({keel_pole_rel_error_psi0:.1e}) and 60 deg ({keel_pole_rel_error_psi60:.1e}). Periods 100-200 s mean \
-         w = 2 pi/T = {omega_at_T200s:.4}-{omega_at_T100s:.4} rad/s, not up to 0.10 (that is T = \
+         ({keel_pole_rel_error_psi0:.1e}) and 60 deg ({keel_pole_rel_error_psi60:.1e}). Periods {t_lo}-{t_hi} s mean \
+         w = 2 pi/T = {omega_at_T200s:.4}-{omega_at_T100s:.4} rad/s, not up to {w_hi:.2} (that is T = \
          {period_of_guide_upper_0p10_s:.0} s); these are closed-loop natural frequencies (zeta = 1: bandwidth = \
          {bandwidth_over_omega_n_zeta1:.3} w_n). Kp = M3 diag(w^2) is not symmetric when the w differ (asymmetry \
          {kp_asymmetry:.1e}). Control: forgetting -D3 in Kd* is rejected (error \
          {control_no_minus_D3_pole_rel_error:.3})",
-        &[("max_re", guide60_max_re)],
+        &[("max_re", guide60_max_re), ("t_lo", t_lo), ("t_hi", t_hi), ("w_hi", guide_w_hi)],
     )?
     .figure({
         let p_keel60 = dp_poles(&m3, &d3, psi60, |e, n, d| gains.tau(e, n, d))?;
