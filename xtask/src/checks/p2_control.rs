@@ -86,8 +86,10 @@ fn check_2d() -> CheckResult {
     let wrong0 = pole_mismatch(&designed, &dp_poles(&m3, &d3, 0.0, |e, n, d| wrong.tau(e, n, d))?);
 
     let kp_asym = (kp - kp.transpose()).amax() / kp.amax();
-    let (w100, w200) = (2.0 * PI / 100.0, 2.0 * PI / 200.0);
-    let period_of_guide_upper = 2.0 * PI / 0.10;
+    // The guide's natural periods (s) and the frequency band it derives from them (rad/s).
+    let (t_lo, t_hi, guide_w_lo, guide_w_hi) = (100.0, 200.0, 0.03, 0.10);
+    let (w100, w200) = (2.0 * PI / t_lo, 2.0 * PI / t_hi);
+    let period_of_guide_upper = 2.0 * PI / guide_w_hi;
     let bandwidth_ratio =
         (1.0 - 2.0 * zeta[0].powi(2) + (4.0 * zeta[0].powi(4) - 4.0 * zeta[0].powi(2) + 2.0).sqrt()).sqrt();
 
@@ -96,8 +98,12 @@ fn check_2d() -> CheckResult {
     let verdict = if keel_ok && guide_wrong { Verdict::Erratum } else { Verdict::Fails };
     Ok(Outcome::new(
         verdict,
-        "tau = -R^T(psi)(Kd eta~' + Kp eta~) (44); Kp = M3 diag(w^2), Kd* = R^T Kd R = M3 diag(2 zeta w) - D3 (46); \
-         natural periods 100-200 s, so w = 0.03-0.10 rad/s",
+        super::prose::render(
+            "tau = -R^T(psi)(Kd eta~' + Kp eta~) (44); Kp = M3 diag(w^2), Kd* = R^T Kd R = M3 diag(2 zeta w) - D3 \
+             (46); natural periods {t_lo}-{t_hi} s, so w = {w_lo:.2}-{w_hi:.2} rad/s",
+            &[],
+            &[("t_lo", t_lo), ("t_hi", t_hi), ("w_lo", guide_w_lo), ("w_hi", guide_w_hi)],
+        )?,
         "",
     )
     .with("omega_surge_T150s", omega[0])
@@ -124,13 +130,13 @@ fn check_2d() -> CheckResult {
          {guide_eq44_worst_pole_zeta_psi60:.3}; max Re {max_re:.2e}); with both gains constant in NED the error at \
          60 deg is {guide_eq44_const_gains_pole_rel_error_psi60:.2}. Correct (heading-independent) form: \
          tau = -Kp R^T(psi) eta~ - Kd* nu, i.e. Kp_NED(psi) = R Kp R^T: poles as designed at 0 deg \
-         ({keel_pole_rel_error_psi0:.1e}) and 60 deg ({keel_pole_rel_error_psi60:.1e}). Periods 100-200 s mean \
-         w = 2 pi/T = {omega_at_T200s:.4}-{omega_at_T100s:.4} rad/s, not up to 0.10 (that is T = \
+         ({keel_pole_rel_error_psi0:.1e}) and 60 deg ({keel_pole_rel_error_psi60:.1e}). Periods {t_lo}-{t_hi} s mean \
+         w = 2 pi/T = {omega_at_T200s:.4}-{omega_at_T100s:.4} rad/s, not up to {w_hi:.2} (that is T = \
          {period_of_guide_upper_0p10_s:.0} s); these are closed-loop natural frequencies (zeta = 1: bandwidth = \
          {bandwidth_over_omega_n_zeta1:.3} w_n). Kp = M3 diag(w^2) is not symmetric when the w differ (asymmetry \
          {kp_asymmetry:.1e}). Control: forgetting -D3 in Kd* is rejected (error \
          {control_no_minus_D3_pole_rel_error:.3})",
-        &[("max_re", guide60_max_re)],
+        &[("max_re", guide60_max_re), ("t_lo", t_lo), ("t_hi", t_hi), ("w_hi", guide_w_hi)],
     )?
     .figure({
         let p_keel60 = dp_poles(&m3, &d3, psi60, |e, n, d| gains.tau(e, n, d))?;
@@ -209,32 +215,7 @@ fn check_2h() -> CheckResult {
     Ok(Outcome::new(
         verdict,
         "Yes: the thrusters at z = 10 m turn tau_3 into roll (K = -sum F_y l_z) and pitch (M = F_x l_z) moments",
-        format!(
-            "yes, but small, and only partly for the guide's reason. PID on the 6-DOF rig in a 0.5 m/s current \
-             (thrust 10 m below CO): roll RMS {:.4} deg, max {:.4} deg; pitch RMS {:.4} deg, max {:.4} deg; \
-             steady roll {:.4} deg = {:.4} lever arm + {:.4} from the D sway-roll coupling (sim {:.4}), steady pitch \
-             {:.4} deg = {:.4} lever arm + {:.4} from D surge-pitch (sim {:.4}). With tau at CO the rig still \
-             rolls/pitches (max {:.4}/{:.4} deg) through the couplings in M and D; with the couplings cut only the \
-             lever arm acts (max {:.4}/{:.4} deg). Control: decoupled rig, tau at CO: max {:.1e}/{:.1e} deg",
-            deg(full.metrics.roll_rms),
-            deg(full.metrics.roll_max),
-            deg(full.metrics.pitch_rms),
-            deg(full.metrics.pitch_max),
-            deg(phi_pred),
-            deg(pred[0]),
-            deg(pred[1]),
-            deg(phi_sim),
-            deg(theta_pred),
-            deg(pred[2]),
-            deg(pred[3]),
-            deg(theta_sim),
-            deg(at_co.metrics.roll_max),
-            deg(at_co.metrics.pitch_max),
-            deg(lever_only.metrics.roll_max),
-            deg(lever_only.metrics.pitch_max),
-            deg(nothing.metrics.roll_max),
-            deg(nothing.metrics.pitch_max),
-        ),
+        "",
     )
     .with("current_speed_mps", current_n.norm())
     .with("roll_rms_deg", deg(full.metrics.roll_rms))
@@ -255,5 +236,18 @@ fn check_2h() -> CheckResult {
     .with("couplings_cut_pitch_max_deg", deg(lever_only.metrics.pitch_max))
     .with("control_cut_and_CO_roll_max_deg", deg(nothing.metrics.roll_max))
     .with("final_position_error_m", pos_err)
+    .keel_from(
+        "yes, but small, and only partly for the guide's reason. PID on the 6-DOF rig in a 0.5 m/s current \
+         (thrust 10 m below CO): roll RMS {roll_rms_deg:.4} deg, max {roll_max_deg:.4} deg; pitch RMS \
+         {pitch_rms_deg:.4} deg, max {pitch_max_deg:.4} deg; steady roll {roll_steady_pred_deg:.4} deg = \
+         {roll_steady_lever_arm_deg:.4} lever arm + {roll_steady_D_coupling_deg:.4} from the D sway-roll coupling \
+         (sim {roll_steady_sim_deg:.4}), steady pitch {pitch_steady_pred_deg:.4} deg = \
+         {pitch_steady_lever_arm_deg:.4} lever arm + {pitch_steady_D_coupling_deg:.4} from D surge-pitch (sim \
+         {pitch_steady_sim_deg:.4}). With tau at CO the rig still rolls/pitches (max {tau_at_CO_roll_max_deg:.4}/\
+         {tau_at_CO_pitch_max_deg:.4} deg) through the couplings in M and D; with the couplings cut only the lever \
+         arm acts (max {couplings_cut_roll_max_deg:.4}/{couplings_cut_pitch_max_deg:.4} deg). Control: decoupled \
+         rig, tau at CO: max {control_cut_and_CO_roll_max_deg:.1e}/{control_pitch:.1e} deg",
+        &[("control_pitch", deg(nothing.metrics.pitch_max))],
+    )?
     .finding("yes, but small: roll ≤ {roll_max_deg:.4}°, pitch ≤ {pitch_max_deg:.4}°, and mostly ({roll_steady_D_coupling_deg:.4}° of {roll_steady_sim_deg:.4}°) through D's sway-roll coupling")?)
 }
