@@ -27,8 +27,11 @@
 //! assert!(parse("$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*48").is_err());
 //! ```
 //!
-//! What it deliberately does not do: no sentence writing beyond
-//! [`checksum`], no I/O (it reads the strings it is handed), no geodesy (the
+//! [`write`] does the reverse for `GGA`, `VTG`, `HDT`, `THS` and `ZDA`
+//! (a simulator's sensors, a test's fixtures): the reader's structs in,
+//! checksummed text out, at a stated resolution.
+//!
+//! What it deliberately does not do: no I/O (it reads the strings it is handed), no geodesy (the
 //! latitude and longitude go to `keel_math::geodesy`), and no other sentence
 //! types (they are counted as [`SkipReason::UnknownType`]). It depends on no
 //! other Keel crate.
@@ -41,12 +44,14 @@
 
 mod parse;
 mod reader;
+pub mod write;
 
 pub use parse::{
     Date, Gga, Hdt, MAX_LEN, Message, Rmc, Sentence, SkipReason, Talker, Ths, ThsMode, UtcTime, Vtg, Zda, checksum,
     parse, parse_bytes,
 };
 pub use reader::{Messages, Reader, Stats};
+pub use write::WriteError;
 
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]

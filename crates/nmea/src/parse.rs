@@ -8,7 +8,7 @@ pub const MAX_LEN: usize = 256;
 /// Most comma-separated fields after the address accepted in one sentence.
 const MAX_FIELDS: usize = 24;
 /// Knots to metres per second (1 kn = 1852 m / 3600 s).
-const KNOT: f64 = 1852.0 / 3600.0;
+pub(crate) const KNOT: f64 = 1852.0 / 3600.0;
 
 /// Why a line was skipped. `Copy` and allocation-free, so a hot loop can
 /// count them.
@@ -120,6 +120,25 @@ pub enum Talker {
 }
 
 impl Talker {
+    /// The two-letter identifier written in a sentence's address (`GP`,
+    /// `HE`, …; BeiDou is written `GB`).
+    pub fn code(&self) -> &'static str {
+        match self {
+            Self::Gps => "GP",
+            Self::Glonass => "GL",
+            Self::Galileo => "GA",
+            Self::Beidou => "GB",
+            Self::Qzss => "GQ",
+            Self::Navic => "GI",
+            Self::Gnss => "GN",
+            Self::GyroNorthSeeking => "HE",
+            Self::GyroNonNorthSeeking => "HN",
+            Self::MagneticCompass => "HC",
+            Self::IntegratedNavigation => "IN",
+            Self::IntegratedInstrumentation => "II",
+        }
+    }
+
     fn from_bytes(b: [u8; 2]) -> Option<Self> {
         Some(match &b {
             b"GP" => Self::Gps,
