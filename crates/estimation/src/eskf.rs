@@ -53,7 +53,7 @@ use crate::chi2::chi2_quantile;
 use crate::kalman::Innovation;
 use keel_math::skew::skew;
 use keel_math::{Entry, InvalidInput, Reason, ssa};
-use nalgebra::{Cholesky, Matrix3, SMatrix, SVector, UnitQuaternion, Vector1, Vector3};
+use nalgebra::{Cholesky, Matrix2, Matrix3, SMatrix, SVector, UnitQuaternion, Vector1, Vector2, Vector3};
 
 /// Error-state dimension.
 pub const NE: usize = 15;
@@ -191,6 +191,7 @@ pub struct Eskf {
     r_vel: Matrix3<f64>,
     r_psi: f64,
     gate3: Option<f64>,
+    gate2: Option<f64>,
     gate1: Option<f64>,
 }
 
@@ -234,16 +235,17 @@ impl Eskf {
             InvalidInput::check_positive("gnss_velocity_sigma", Entry::from_zero_based(i), *s)?;
         }
         let s_psi = InvalidInput::check_positive("heading_sigma", w, cfg.heading_sigma)?;
-        let (gate3, gate1) = match cfg.gate_probability {
-            None => (None, None),
+        let (gate3, gate2, gate1) = match cfg.gate_probability {
+            None => (None, None, None),
             Some(pr) => {
                 let refuse = InvalidInput::scalar("gate_probability", pr, Reason::OutOfRange { min: 0.0, max: 1.0 });
                 if !(pr > 0.0 && pr < 1.0) {
                     return Err(refuse.into());
                 }
                 let q3 = chi2_quantile(pr, 3.0).map_err(|_| refuse)?;
+                let q2 = chi2_quantile(pr, 2.0).map_err(|_| refuse)?;
                 let q1 = chi2_quantile(pr, 1.0).map_err(|_| refuse)?;
-                (Some(q3), Some(q1))
+                (Some(q3), Some(q2), Some(q1))
             }
         };
         check_vec3("x0.p", &x0.p)?;
@@ -264,6 +266,7 @@ impl Eskf {
             r_vel: diag(cfg.gnss_velocity_sigma),
             r_psi: s_psi * s_psi,
             gate3,
+            gate2,
             gate1,
             cfg,
         })
@@ -402,6 +405,24 @@ impl Eskf {
         check_vec3("v_gnss", v_gnss)?;
         let r = self.r_vel;
         self.update(&(v_gnss - self.x.v), V, &Matrix3::identity(), &r, self.gate3)
+    }
+
+    /// Horizontal GNSS velocity update, `y = [v_N, v_E] + v`, `cov(v) =
+    /// diag(σ_vN², σ_vE²)` (m/s): what a course-and-speed sentence (`VTG`,
+    /// `RMC`) gives, `v_N = s cos χ`, `v_E = s sin χ`, with no vertical part.
+    /// The NIS is χ²(2) and gated like the others.
+    ///
+    /// # Errors
+    /// As [`Self::update_position`], naming `v_gnss_ne`.
+    pub fn update_velocity_horizontal(&mut self, v_gnss_ne: &Vector2<f64>) -> Result<Innovation<2>, EskfError> {
+        for (i, x) in v_gnss_ne.iter().enumerate() {
+            InvalidInput::check_finite("v_gnss_ne", Entry::from_zero_based(i), *x)?;
+        }
+        let [sn, se, _] = self.cfg.gnss_velocity_sigma;
+        let r = Matrix2::new(sn * sn, 0.0, 0.0, se * se);
+        let hs = SMatrix::<f64, 2, 3>::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0);
+        let nu = v_gnss_ne - self.x.v.fixed_rows::<2>(0);
+        self.update(&nu, V, &hs, &r, self.gate2)
     }
 
     /// True-heading update (HDT/THS or a GNSS compass), `y = ψ + v`,
@@ -648,6 +669,28 @@ mod tests {
             + f.r_psi;
         assert_abs_diff_eq!(inn.s[(0, 0)], s_want, epsilon = 1e-9 * s_want);
         assert!(num[0].abs() < 1e-9, "δθ_x does not move ψ at this attitude? {num:?}");
+    }
+
+    /// The horizontal velocity update is the 3-D one with no vertical
+    /// information: it equals the 3-D update with σ_vD = 1e6 m/s (to 1e-9),
+    /// and differs visibly from the 3-D update with σ_vD = 0.1 (control).
+    #[test]
+    fn horizontal_velocity_update_is_the_3d_one_without_the_vertical() {
+        let mut f = filter();
+        f.predict(&Vector3::new(0.3, -0.2, -9.7), &Vector3::new(0.05, -0.1, 0.2)).unwrap();
+        let y = Vector3::new(0.12, -0.07, 0.05);
+        let mut a = f.clone();
+        let inn = a.update_velocity_horizontal(&y.fixed_rows::<2>(0).into_owned()).unwrap();
+        assert!(inn.accepted);
+        let blind = EskfConfig { gnss_velocity_sigma: [0.1, 0.1, 1e6], ..EskfConfig::default() };
+        let mut b = Eskf { r_vel: Matrix3::from_diagonal(&Vector3::new(0.01, 0.01, 1e12)), cfg: blind, ..f.clone() };
+        b.update_velocity(&y).unwrap();
+        assert!((a.p - b.p).amax() < 1e-9 * a.p.amax(), "{}", (a.p - b.p).amax());
+        assert!((a.x.v - b.x.v).amax() < 1e-9);
+        let mut c = f.clone();
+        c.update_velocity(&y).unwrap();
+        assert!((a.x.v - c.x.v).amax() > 1e-3);
+        assert!(f.update_velocity_horizontal(&nalgebra::Vector2::new(f64::NAN, 0.0)).is_err());
     }
 
     #[test]
