@@ -4,8 +4,8 @@
 //! ([`Runner::try_run`]), typed per-step records ([`Sample`], declared with
 //! [`sample!`]) and the [`Sink`]s that keep them in memory, stream them as
 //! CSV ([`CsvSink`]) or thin them for figures ([`Decimated`]). The closed-loop
-//! scenarios (DP station keeping, INS/GNSS with a GNSS outage, target
-//! tracking) are built on these and are shared by `cargo xtask` and the
+//! scenarios (DP station keeping, INS/GNSS with a GNSS outage, a 3-D INS in
+//! waves aided through NMEA text, target tracking) are built on these and are shared by `cargo xtask` and the
 //! integration tests, so no scenario is written twice.
 //!
 //! ```
@@ -43,6 +43,7 @@
 
 pub mod dp;
 pub mod ins;
+pub mod ins3d;
 mod recorder;
 mod runner;
 pub mod tracking;
