@@ -32,6 +32,9 @@ pub enum Error {
         /// The operating system's reason.
         message: String,
     },
+    /// `replay` cannot use a log: `FILE:LINE: reason`.
+    #[error("{0}")]
+    Replay(String),
     /// The checks could not be run.
     #[error("checks: {0}")]
     Checks(String),

@@ -2,9 +2,12 @@
 //!
 //! - `verify` runs every exam check (1a–3e): each computes its result by an
 //!   independent route and holds the solution guide against it.
-//! - `sim <dp|ins|tracking> [--config FILE] [--out DIR] [--csv-every N]` runs
-//!   one closed-loop scenario, streaming its signals to CSV (every N-th step),
-//!   and writes its figures (PNG, SVG).
+//! - `sim <dp|ins|tracking|ins3d> [--config FILE] [--out DIR] [--csv-every N]`
+//!   runs one closed-loop scenario, streaming its signals to CSV (every N-th
+//!   step), and writes its figures (PNG, SVG).
+//! - `replay --nmea FILE --imu FILE.csv [--out DIR]` runs the 3-D ESKF over
+//!   recorded NMEA and IMU logs and writes the track CSV and figures (the IMU
+//!   columns are documented in `replay.rs` and the README).
 //! - `report [--out DIR]` runs the checks and the scenarios and writes one
 //!   self-contained HTML page and a Markdown version.
 //! - `bench [--json] [FILTER]` runs the criterion benchmarks in release and
@@ -21,6 +24,7 @@ mod config;
 mod error;
 mod plot;
 mod progress;
+mod replay;
 mod report;
 mod scenario;
 mod term;
@@ -75,6 +79,23 @@ enum Cmd {
         /// Write every N-th step to signals.csv (figures and summary still see every step).
         #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
         csv_every: u64,
+    },
+    /// Run the 3-D ESKF over recorded logs; write track.csv and figures.
+    ///
+    /// The IMU CSV has 7 columns: time t (s, on the NMEA's UTC clock, seconds
+    /// since midnight), specific force f_x, f_y, f_z (m/s², body FRD) and
+    /// angular rate w_x, w_y, w_z (rad/s, body FRD), each over [t, t + h);
+    /// `#` lines are comments, one header line is allowed.
+    Replay {
+        /// NMEA 0183 log (GGA, VTG/RMC, HDT/THS, ZDA), one sentence per line.
+        #[arg(long, value_name = "FILE")]
+        nmea: PathBuf,
+        /// IMU log, CSV (columns above).
+        #[arg(long, value_name = "FILE.csv")]
+        imu: PathBuf,
+        /// Output directory [default: out/replay/].
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
     },
     /// Run the criterion benchmarks (release) and print ns per operation (medians).
     Bench {
@@ -184,6 +205,19 @@ fn main() -> ExitCode {
             scenario::Recording { every: usize::try_from(csv_every).unwrap_or(usize::MAX) },
         ) {
             Ok(_) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        },
+        Cmd::Replay { nmea, imu, out } => match replay::run(&nmea, &imu, out.as_deref()) {
+            Ok(r) => {
+                for line in &r.summary {
+                    println!("  {line}");
+                }
+                println!("wrote track.csv and 4 figure(s) (PNG + SVG) to {}", r.dir.display());
+                ExitCode::SUCCESS
+            }
             Err(e) => {
                 eprintln!("error: {e}");
                 ExitCode::FAILURE

@@ -1,4 +1,4 @@
-//! `cargo xtask sim <dp|ins|tracking>`: the interface a closed-loop scenario
+//! `cargo xtask sim <dp|ins|tracking|ins3d>`: the interface a closed-loop scenario
 //! implements to be run from the command line and included in the report, and
 //! the plumbing that writes its CSV file and figures.
 //!
@@ -36,7 +36,8 @@ pub struct Summary {
 /// What a scenario run produced besides the CSV it streamed.
 #[derive(Debug, Clone, Default)]
 pub struct ScenarioOutput {
-    /// Recordings held in memory, each written as `<name>.csv` by
+    /// Recordings held in memory, each written as `<name>.csv` (or `<name>`
+    /// when it has an extension, e.g. `sentences.nmea`) by
     /// [`write_outputs`] ([`Scenario::run`] puts the streamed `signals` here).
     pub recordings: Vec<(String, Vec<u8>)>,
     /// Figures to render (`<figure name>.png` and `.svg`).
@@ -111,7 +112,8 @@ pub trait Scenario: Sync {
 }
 
 /// Every scenario, in command-line order.
-static SCENARIOS: [&dyn Scenario; 3] = [&crate::adapters::Dp, &crate::adapters::Ins, &crate::adapters::Tracking];
+static SCENARIOS: [&dyn Scenario; 4] =
+    [&crate::adapters::Dp, &crate::adapters::Ins, &crate::adapters::Tracking, &crate::adapters::Ins3d];
 
 /// Every scenario.
 pub fn registry() -> &'static [&'static dyn Scenario] {
@@ -146,7 +148,8 @@ pub fn write_outputs(out: &ScenarioOutput, dir: &Path) -> Result<Written, Error>
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let mut csv = Vec::new();
     for (name, text) in &out.recordings {
-        let path = dir.join(format!("{name}.csv"));
+        // `signals` → signals.csv; a name with its own extension is kept.
+        let path = dir.join(if name.contains('.') { name.clone() } else { format!("{name}.csv") });
         std::fs::write(&path, text).map_err(|e| Error::io(&path, e))?;
         csv.push(path);
     }
@@ -378,8 +381,8 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn the_registry_lists_the_three_scenarios() {
-        assert_eq!(names(), ["dp", "ins", "tracking"]);
+    fn the_registry_lists_the_scenarios() {
+        assert_eq!(names(), ["dp", "ins", "tracking", "ins3d"]);
         assert!(registry().iter().all(|s| s.available()));
         assert_eq!(find("ins").map(|s| s.name()), Some("ins"));
         assert!(find("nope").is_none());

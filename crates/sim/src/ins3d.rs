@@ -1105,8 +1105,9 @@ pub fn parse_imu_csv(text: &str) -> Result<Vec<ImuSample>, Ins3dError> {
     Ok(rows)
 }
 
-/// Runs the [`Eskf`] over a recorded NMEA log and IMU log (strings handed
-/// in), writing one [`TrackSample`] per IMU sample from the first position
+/// Runs the [`Eskf`] over a recorded NMEA log (one sentence per line; lines
+/// starting with `#` are comments; damaged sentences are counted and skipped)
+/// and IMU log ([`parse_imu_csv`]), both strings handed in, writing one [`TrackSample`] per IMU sample from the first position
 /// fix on. `cfg` gives the noise model and gate (its `h` is replaced by the
 /// IMU log's sample time).
 ///
@@ -1131,7 +1132,13 @@ pub fn replay(
     let imu = parse_imu_csv(imu_csv)?;
     let h = imu[1].t - imu[0].t;
     let mut reader = NmeaAiding::new(None);
-    let aidings: Vec<TimedAiding> = nmea.lines().filter_map(|l| reader.line(l.as_bytes()).ok().flatten()).collect();
+    // `#` lines are comments (a simulated log says so there); read as blank
+    // lines so the reader's line numbers stay the file's.
+    let aidings: Vec<TimedAiding> = nmea
+        .lines()
+        .map(|l| if l.starts_with('#') { "" } else { l })
+        .filter_map(|l| reader.line(l.as_bytes()).ok().flatten())
+        .collect();
     let stats = *reader.stats();
     let describe = || match stats.first_skip {
         Some((line, why)) => {

@@ -6,10 +6,12 @@
 
 mod dp;
 mod ins;
+mod ins3d;
 mod tracking;
 
 pub use dp::Dp;
 pub use ins::Ins;
+pub use ins3d::Ins3d;
 pub use tracking::Tracking;
 
 /// A running root mean square: `√(Σ x² / n)`, NaN for no sample.
