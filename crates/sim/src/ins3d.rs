@@ -61,7 +61,8 @@ pub enum HeadingSentence {
 
 /// The 3-D INS scenario. `Default`: 180 s at 100 Hz off Trondheim, 1 Hz GNSS
 /// and gyrocompass, 3 m/s with turns, roll ±5° (8 s), pitch ±2° (6 s), heave
-/// ±0.5 m (7 s), a 60 s GNSS outage from 60 s and a 25 m outlier at 30 s.
+/// ±0.5 m (7 s), a 60 s GNSS outage from 60 s and an outlier of (25, −15, 0) m
+/// NED at 30 s.
 /// Every field can be set from TOML (unknown keys are refused).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
