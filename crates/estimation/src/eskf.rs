@@ -337,8 +337,9 @@ impl Eskf {
     fn propagate(&self, r: &Matrix3<f64>, f: &Vector3<f64>, c: &Matrix3<f64>) -> Mat15 {
         let h = self.cfg.h;
         let [aa, ag] = self.alpha;
-        let a_m = -(r * skew(f)) * h;
-        let b_m = -r * h;
+        // A P₂ⱼ + B P₃ⱼ = −h R ([f]× P₂ⱼ + P₃ⱼ) and W₂ Aᵀ + W₃ Bᵀ = h (W₂[f]× − W₃) Rᵀ:
+        // one product by R and three cross products instead of two 3 × 3 products.
+        let rt = r.transpose();
         let p = &self.p;
         let blk = |i: usize, j: usize| -> Matrix3<f64> { p.fixed_view::<3, 3>(3 * i, 3 * j).into_owned() };
         // W = F P, by block rows (only what P⁺ = W Fᵀ needs for its upper triangle).
@@ -349,7 +350,7 @@ impl Eskf {
             let (p1, p2, p3, p4) = (blk(1, j), blk(2, j), blk(3, j), blk(4, j));
             col[0] = blk(0, j) + p1 * h;
             if j >= 1 {
-                col[1] = p1 + a_m * p2 + b_m * p3;
+                col[1] = p1 - r * (skew_mul(f, &p2) + p3) * h;
             }
             if j >= 2 {
                 col[2] = c * p2 - p4 * h;
@@ -367,7 +368,7 @@ impl Eskf {
                 let w = |k: usize| wc[k][i];
                 let m = match j {
                     0 => w(0) + w(1) * h,
-                    1 => w(1) + w(2) * a_m.transpose() + w(3) * b_m.transpose(),
+                    1 => w(1) + (mul_skew(&w(2), f) - w(3)) * rt * h,
                     2 => w(2) * c.transpose() - w(4) * h,
                     3 => w(3) * aa,
                     _ => w(4) * ag,
@@ -509,6 +510,18 @@ impl Eskf {
         self.p = pn;
         Ok(Innovation { nu: *nu, s, nis, accepted: true })
     }
+}
+
+/// `[f]× M`, column by column as cross products `f × mₖ`.
+fn skew_mul(f: &Vector3<f64>, m: &Matrix3<f64>) -> Matrix3<f64> {
+    Matrix3::from_columns(&[f.cross(&m.column(0)), f.cross(&m.column(1)), f.cross(&m.column(2))])
+}
+
+/// `M [f]×`, row by row: `(M[f]×)ᵀ = −[f]× Mᵀ`, so row `k` is `mₖ × f`
+/// with `mₖ` the `k`-th row of `M`.
+fn mul_skew(m: &Matrix3<f64>, f: &Vector3<f64>) -> Matrix3<f64> {
+    let row = |k: usize| m.row(k).transpose().cross(f).transpose();
+    Matrix3::from_rows(&[row(0), row(1), row(2)])
 }
 
 /// `q ⊗ Exp(h ω)`, renormalized (one first-order step of `1 − |q|²`, which
