@@ -53,7 +53,7 @@ use crate::chi2::chi2_quantile;
 use crate::kalman::Innovation;
 use keel_math::skew::skew;
 use keel_math::{Entry, InvalidInput, Reason, ssa};
-use nalgebra::{Cholesky, Matrix3, SMatrix, SVector, UnitQuaternion, Vector1, Vector3};
+use nalgebra::{Cholesky, Matrix2, Matrix3, SMatrix, SVector, UnitQuaternion, Vector1, Vector2, Vector3};
 
 /// Error-state dimension.
 pub const NE: usize = 15;
@@ -191,6 +191,7 @@ pub struct Eskf {
     r_vel: Matrix3<f64>,
     r_psi: f64,
     gate3: Option<f64>,
+    gate2: Option<f64>,
     gate1: Option<f64>,
 }
 
@@ -234,16 +235,17 @@ impl Eskf {
             InvalidInput::check_positive("gnss_velocity_sigma", Entry::from_zero_based(i), *s)?;
         }
         let s_psi = InvalidInput::check_positive("heading_sigma", w, cfg.heading_sigma)?;
-        let (gate3, gate1) = match cfg.gate_probability {
-            None => (None, None),
+        let (gate3, gate2, gate1) = match cfg.gate_probability {
+            None => (None, None, None),
             Some(pr) => {
                 let refuse = InvalidInput::scalar("gate_probability", pr, Reason::OutOfRange { min: 0.0, max: 1.0 });
                 if !(pr > 0.0 && pr < 1.0) {
                     return Err(refuse.into());
                 }
                 let q3 = chi2_quantile(pr, 3.0).map_err(|_| refuse)?;
+                let q2 = chi2_quantile(pr, 2.0).map_err(|_| refuse)?;
                 let q1 = chi2_quantile(pr, 1.0).map_err(|_| refuse)?;
-                (Some(q3), Some(q1))
+                (Some(q3), Some(q2), Some(q1))
             }
         };
         check_vec3("x0.p", &x0.p)?;
@@ -264,6 +266,7 @@ impl Eskf {
             r_vel: diag(cfg.gnss_velocity_sigma),
             r_psi: s_psi * s_psi,
             gate3,
+            gate2,
             gate1,
             cfg,
         })
@@ -334,8 +337,9 @@ impl Eskf {
     fn propagate(&self, r: &Matrix3<f64>, f: &Vector3<f64>, c: &Matrix3<f64>) -> Mat15 {
         let h = self.cfg.h;
         let [aa, ag] = self.alpha;
-        let a_m = -(r * skew(f)) * h;
-        let b_m = -r * h;
+        // A P₂ⱼ + B P₃ⱼ = −h R ([f]× P₂ⱼ + P₃ⱼ) and W₂ Aᵀ + W₃ Bᵀ = h (W₂[f]× − W₃) Rᵀ:
+        // one product by R and three cross products instead of two 3 × 3 products.
+        let rt = r.transpose();
         let p = &self.p;
         let blk = |i: usize, j: usize| -> Matrix3<f64> { p.fixed_view::<3, 3>(3 * i, 3 * j).into_owned() };
         // W = F P, by block rows (only what P⁺ = W Fᵀ needs for its upper triangle).
@@ -346,7 +350,7 @@ impl Eskf {
             let (p1, p2, p3, p4) = (blk(1, j), blk(2, j), blk(3, j), blk(4, j));
             col[0] = blk(0, j) + p1 * h;
             if j >= 1 {
-                col[1] = p1 + a_m * p2 + b_m * p3;
+                col[1] = p1 - r * (skew_mul(f, &p2) + p3) * h;
             }
             if j >= 2 {
                 col[2] = c * p2 - p4 * h;
@@ -364,7 +368,7 @@ impl Eskf {
                 let w = |k: usize| wc[k][i];
                 let m = match j {
                     0 => w(0) + w(1) * h,
-                    1 => w(1) + w(2) * a_m.transpose() + w(3) * b_m.transpose(),
+                    1 => w(1) + (mul_skew(&w(2), f) - w(3)) * rt * h,
                     2 => w(2) * c.transpose() - w(4) * h,
                     3 => w(3) * aa,
                     _ => w(4) * ag,
@@ -402,6 +406,24 @@ impl Eskf {
         check_vec3("v_gnss", v_gnss)?;
         let r = self.r_vel;
         self.update(&(v_gnss - self.x.v), V, &Matrix3::identity(), &r, self.gate3)
+    }
+
+    /// Horizontal GNSS velocity update, `y = [v_N, v_E] + v`, `cov(v) =
+    /// diag(σ_vN², σ_vE²)` (m/s): what a course-and-speed sentence (`VTG`,
+    /// `RMC`) gives, `v_N = s cos χ`, `v_E = s sin χ`, with no vertical part.
+    /// The NIS is χ²(2) and gated like the others.
+    ///
+    /// # Errors
+    /// As [`Self::update_position`], naming `v_gnss_ne`.
+    pub fn update_velocity_horizontal(&mut self, v_gnss_ne: &Vector2<f64>) -> Result<Innovation<2>, EskfError> {
+        for (i, x) in v_gnss_ne.iter().enumerate() {
+            InvalidInput::check_finite("v_gnss_ne", Entry::from_zero_based(i), *x)?;
+        }
+        let [sn, se, _] = self.cfg.gnss_velocity_sigma;
+        let r = Matrix2::new(sn * sn, 0.0, 0.0, se * se);
+        let hs = SMatrix::<f64, 2, 3>::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0);
+        let nu = v_gnss_ne - self.x.v.fixed_rows::<2>(0);
+        self.update(&nu, V, &hs, &r, self.gate2)
     }
 
     /// True-heading update (HDT/THS or a GNSS compass), `y = ψ + v`,
@@ -488,6 +510,18 @@ impl Eskf {
         self.p = pn;
         Ok(Innovation { nu: *nu, s, nis, accepted: true })
     }
+}
+
+/// `[f]× M`, column by column as cross products `f × mₖ`.
+fn skew_mul(f: &Vector3<f64>, m: &Matrix3<f64>) -> Matrix3<f64> {
+    Matrix3::from_columns(&[f.cross(&m.column(0)), f.cross(&m.column(1)), f.cross(&m.column(2))])
+}
+
+/// `M [f]×`, row by row: `(M[f]×)ᵀ = −[f]× Mᵀ`, so row `k` is `mₖ × f`
+/// with `mₖ` the `k`-th row of `M`.
+fn mul_skew(m: &Matrix3<f64>, f: &Vector3<f64>) -> Matrix3<f64> {
+    let row = |k: usize| m.row(k).transpose().cross(f).transpose();
+    Matrix3::from_rows(&[row(0), row(1), row(2)])
 }
 
 /// `q ⊗ Exp(h ω)`, renormalized (one first-order step of `1 − |q|²`, which
@@ -648,6 +682,28 @@ mod tests {
             + f.r_psi;
         assert_abs_diff_eq!(inn.s[(0, 0)], s_want, epsilon = 1e-9 * s_want);
         assert!(num[0].abs() < 1e-9, "δθ_x does not move ψ at this attitude? {num:?}");
+    }
+
+    /// The horizontal velocity update is the 3-D one with no vertical
+    /// information: it equals the 3-D update with σ_vD = 1e6 m/s (to 1e-9),
+    /// and differs visibly from the 3-D update with σ_vD = 0.1 (control).
+    #[test]
+    fn horizontal_velocity_update_is_the_3d_one_without_the_vertical() {
+        let mut f = filter();
+        f.predict(&Vector3::new(0.3, -0.2, -9.7), &Vector3::new(0.05, -0.1, 0.2)).unwrap();
+        let y = Vector3::new(0.12, -0.07, 0.05);
+        let mut a = f.clone();
+        let inn = a.update_velocity_horizontal(&y.fixed_rows::<2>(0).into_owned()).unwrap();
+        assert!(inn.accepted);
+        let blind = EskfConfig { gnss_velocity_sigma: [0.1, 0.1, 1e6], ..EskfConfig::default() };
+        let mut b = Eskf { r_vel: Matrix3::from_diagonal(&Vector3::new(0.01, 0.01, 1e12)), cfg: blind, ..f.clone() };
+        b.update_velocity(&y).unwrap();
+        assert!((a.p - b.p).amax() < 1e-9 * a.p.amax(), "{}", (a.p - b.p).amax());
+        assert!((a.x.v - b.x.v).amax() < 1e-9);
+        let mut c = f.clone();
+        c.update_velocity(&y).unwrap();
+        assert!((a.x.v - c.x.v).amax() > 1e-3);
+        assert!(f.update_velocity_horizontal(&nalgebra::Vector2::new(f64::NAN, 0.0)).is_err());
     }
 
     #[test]
