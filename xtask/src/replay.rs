@@ -21,7 +21,8 @@
 
 use crate::error::Error;
 use crate::plot::{Figure, MarkerShape};
-use crate::scenario::{FIGURE_SAMPLES, fmt_value};
+use crate::scenario::FIGURE_SAMPLES;
+use crate::term::fmt_num;
 use keel_sim::ins3d::{Ins3dError, TrackSample, replay};
 use keel_sim::{CsvSink, Decimated};
 use std::path::{Path, PathBuf};
@@ -120,7 +121,7 @@ pub fn run(nmea: &Path, imu: &Path, out: Option<&Path>) -> Result<Replayed, Erro
             st.skipped(),
             end.unused
         ),
-        format!("IMU: {} samples at h = {} s", end.imu_rows, fmt_value(end.h)),
+        format!("IMU: {} samples at h = {} s", end.imu_rows, fmt_num(end.h)),
         format!(
             "origin (first fix): {:.7}° {:.7}° {:.2} m",
             end.origin.lat().to_degrees(),
