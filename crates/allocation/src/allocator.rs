@@ -2,7 +2,11 @@
 //! commands out in the layout's own numbering, and thrusters taken out of
 //! and returned to service.
 
-use crate::{AllocationError, AzimuthCommands, Constrained, PseudoInverse};
+#[cfg(feature = "std")]
+use crate::Constrained;
+use crate::{AllocationError, AzimuthCommands, PseudoInverse};
+#[cfg(not(feature = "std"))]
+use alloc::boxed::Box;
 use nalgebra::Vector3;
 
 /// A thrust allocator over a fixed [`ThrusterLayout`](crate::ThrusterLayout):
@@ -13,7 +17,7 @@ use nalgebra::Vector3;
 /// Commands are always in the layout's numbering, failed thrusters included
 /// (they are commanded `(0, 0)`); the allocator, not its caller, keeps track
 /// of which thrusters are in service.
-pub trait Allocator: std::fmt::Debug {
+pub trait Allocator: core::fmt::Debug {
     /// Number of thrusters in the layout, failed ones included.
     fn len(&self) -> usize;
 
@@ -70,6 +74,7 @@ impl Allocator for PseudoInverse {
     }
 }
 
+#[cfg(feature = "std")]
 impl Allocator for Constrained {
     fn len(&self) -> usize {
         self.layout().len()

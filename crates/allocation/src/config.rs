@@ -1,5 +1,8 @@
 //! The extended thrust configuration matrix of a thruster layout (eq. (51)–(53)).
 
+#[cfg(not(feature = "std"))]
+use alloc::vec::Vec;
+
 use crate::AllocationError;
 use keel_models::thruster::{ThrusterKind, ThrusterLayout};
 use nalgebra::{DMatrix, Vector3, Vector6};

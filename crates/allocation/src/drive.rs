@@ -1,6 +1,9 @@
 //! Allocation plus thruster dynamics: the component a DP loop puts between
 //! its controller and its vessel model.
 
+#[cfg(not(feature = "std"))]
+use alloc::vec::Vec;
+
 use crate::{AllocationError, Allocator, AzimuthCommands, MAX_THRUSTERS};
 use keel_models::thruster::{ThrusterActuator, ThrusterLayout};
 use nalgebra::{Matrix6x2, Vector3, Vector6};

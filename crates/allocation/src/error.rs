@@ -1,5 +1,7 @@
 //! Typed errors of keel-allocation.
 
+#[cfg(not(feature = "std"))]
+use alloc::string::String;
 use keel_math::{Entry, InvalidInput, Reason, Short};
 use keel_models::thruster::ThrusterError;
 

@@ -54,27 +54,46 @@
 //! `keel_models::thruster::ThrusterActuator`), thrust losses, or allocation of roll and pitch moments (they are reported through
 //! [`ThrustConfig::te6`], not controlled). It depends on keel-math and
 //! keel-models only among Keel's crates.
+//!
+//! Cargo feature `std` (on by default): the standard library, and with it
+//! [`Constrained`] and [`RateAware`] with their interior-point solvers.
+//! Without it the crate is `#![no_std]` with `alloc`: [`PseudoInverse`],
+//! [`ThrustConfig`], [`Allocator`] and [`ThrusterDrive`] remain, built once
+//! (a `Vec`-backed layout, one factorization of a dynamic matrix), and
+//! [`PseudoInverse::allocate`] then allocates nothing; the float functions
+//! come from `libm` (see `keel_math::float`). With `std` the numbers are
+//! `std`'s, bit for bit.
+#![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
+
+#[cfg(not(feature = "std"))]
+extern crate alloc;
 
 mod allocator;
 pub mod config;
 #[cfg(feature = "conic-reference")]
 mod conic;
+#[cfg(feature = "std")]
 pub mod constrained;
 mod drive;
 pub mod error;
+#[cfg(feature = "std")]
 mod ipm;
 pub mod pinv;
+#[cfg(feature = "std")]
 mod qcqp;
+#[cfg(feature = "std")]
 pub mod rate;
 
 pub use allocator::Allocator;
 pub use config::{Column, ThrustConfig, extended_te};
+#[cfg(feature = "std")]
 pub use constrained::{Constrained, ConstrainedSolution, FailureReport, SolveMethod};
 pub use drive::ThrusterDrive;
 pub use error::AllocationError;
 pub use keel_models::thruster::ThrusterLayout;
 pub use pinv::{AzimuthCommands, PseudoInverse};
+#[cfg(feature = "std")]
 pub use rate::{ForbiddenSector, PowerModel, RateAware, RateAwareSolution};
 
 /// Largest number of thrusters the fixed-size allocators hold.

@@ -1,6 +1,11 @@
 //! Unconstrained allocation: the weighted pseudo-inverse (eq. (55)–(56)) and
 //! the quadrant-correct extraction of `n_i`, `α_i` (the corrected eq. (57)).
 
+#[cfg(not(feature = "std"))]
+use alloc::{vec, vec::Vec};
+#[cfg(not(feature = "std"))]
+use keel_math::float::FloatExt as _;
+
 use crate::config::{Column, ThrustConfig, rank_of};
 use crate::error::check_demand;
 use crate::{AllocationError, MAX_THRUSTERS};
@@ -85,6 +90,7 @@ impl Extract {
     /// as a [`Direction`] whose unit vector is `F/|F|`; `n = sign(f)√(|f|/K)`
     /// at the fixed angle for a fixed thruster whose signed thrust is `f = F_x`.
     #[inline]
+    #[cfg_attr(not(feature = "std"), allow(dead_code))] // used by the constrained allocators
     pub fn command(&self, f: Vector2<f64>) -> (f64, Direction) {
         let polar = if self.fixed.is_none() { Direction::polar(f.x, f.y) } else { None };
         self.command_with(f, polar)
@@ -316,7 +322,7 @@ impl PseudoInverse {
         // The forces first, then their polar forms four at a time (padded
         // with a unit vector), then the commands.
         for start in (0..self.len).step_by(LANES) {
-            let forces: [Vector2<f64>; LANES] = std::array::from_fn(|k| {
+            let forces: [Vector2<f64>; LANES] = core::array::from_fn(|k| {
                 if start + k < self.len { self.blocks[start + k] * tau3 } else { Vector2::new(1.0, 0.0) }
             });
             let polar = Direction::polar_lanes(&forces.map(|f| f.x), &forces.map(|f| f.y));

@@ -24,7 +24,7 @@ use nalgebra::Vector3;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<f64> = std::env::args().skip(1).map(|s| s.parse::<f64>()).collect::<Result<_, _>>()?;
     let step = args.first().copied().unwrap_or(30.0);
-    if !(step.is_finite() && step >= 1.0 && step <= 180.0) {
+    if !(1.0..=180.0).contains(&step) {
         return Err(format!("direction step {step}° must be within [1°, 180°]").into());
     }
     let margins = Margins { dynamic_allowance: args.get(1).copied().unwrap_or(0.0), ..Margins::default() };

@@ -3,8 +3,12 @@
 //! held against the poles it promised.
 
 use crate::error::{ControlError, positive};
+#[cfg(not(feature = "std"))]
+use keel_math::float::FloatExt as _;
 use keel_math::{Entry, InvalidInput};
-use nalgebra::{Complex, Dim, Matrix, RawStorage, SMatrix, SVector};
+use nalgebra::{Complex, SMatrix, SVector};
+#[cfg(feature = "std")]
+use nalgebra::{Dim, Matrix, RawStorage};
 
 /// The Jacobian `A = ∂f/∂x` at `x0` by central differences:
 /// `A[:, j] = (f(x0 + δⱼeⱼ) − f(x0 − δⱼeⱼ)) / (2δⱼ)` with
@@ -48,6 +52,7 @@ pub fn jacobian<const N: usize>(
 /// [`ControlError::Invalid`] naming `A`: [`keel_math::Reason::NotSquare`] or
 /// [`keel_math::Reason::NotFinite`] at the entry; [`ControlError::NoConvergence`] if the
 /// solver fails.
+#[cfg(feature = "std")]
 pub fn eigenvalues<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
     a: &Matrix<f64, R, C, S>,
 ) -> Result<Vec<Complex<f64>>, ControlError> {
@@ -66,6 +71,7 @@ pub fn eigenvalues<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
 ///
 /// # Errors
 /// As [`jacobian`] and [`eigenvalues`].
+#[cfg(feature = "std")]
 pub fn closed_loop_poles<const N: usize>(
     f: impl FnMut(&SVector<f64, N>) -> SVector<f64, N>,
     x0: &SVector<f64, N>,
@@ -90,7 +96,7 @@ pub fn second_order_poles(omega: f64, zeta: f64) -> [Complex<f64>; 2] {
 /// Natural frequency ωₙ = |s| (rad/s) and damping ratio ζ = −Re s / |s| of a
 /// pole `s`.
 pub fn omega_zeta(s: Complex<f64>) -> (f64, f64) {
-    let w = s.norm();
+    let w = s.re.hypot(s.im); // |s|, as `Complex::norm` computes it
     (w, if w > 0.0 { -s.re / w } else { 1.0 })
 }
 
@@ -99,6 +105,7 @@ pub fn omega_zeta(s: Complex<f64>) -> (f64, f64) {
 /// and the largest relative distance `|s_a − s_d| / |s_d|` is returned
 /// (`f64::INFINITY` if the sizes differ or any pole is NaN or infinite, so a
 /// non-finite pole can never pass a `mismatch < tol` test).
+#[cfg(feature = "std")]
 pub fn pole_mismatch(designed: &[Complex<f64>], actual: &[Complex<f64>]) -> f64 {
     let finite = |p: &Complex<f64>| p.re.is_finite() && p.im.is_finite();
     if designed.len() != actual.len() || !designed.iter().chain(actual).all(finite) {

@@ -35,6 +35,9 @@
 //! symmetric (`M3 diag(ω²)` is symmetric only if `ω₂ = ω₃` or `M3` is
 //! diagonal in sway–yaw); pole placement does not need symmetry.
 
+#[cfg(not(feature = "std"))]
+use keel_math::float::FloatExt as _;
+
 use crate::error::{ControlError, limit, no_overflow, positive, sym_part_definite};
 use keel_math::Definiteness::{Definite, Semidefinite};
 use keel_math::{Entry, InvalidInput};

@@ -44,6 +44,15 @@
 //! What it deliberately does not do: no vessel models (the caller supplies
 //! `M3`, `D3`, `T`, `K`, `m`, `d`; keel-models has them), no thrust allocation,
 //! no guidance, no I/O. It depends on keel-math only among Keel's crates.
+//!
+//! Cargo features: `std` (on by default) builds the eigenvalue half of
+//! [`analysis`] (`eigenvalues`, `closed_loop_poles`, `pole_mismatch`:
+//! faer's eigensolver, results in `Vec`s). Without it the crate is
+//! `#![no_std]` and allocation-free — `dp`, `reference`, `speed`, `heading`
+//! and `analysis::{jacobian, second_order_poles, omega_zeta}` are all there,
+//! with the float functions from `libm` (see `keel_math::float`); with `std`
+//! the numbers are `std`'s, bit for bit.
+#![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
 
 pub mod analysis;

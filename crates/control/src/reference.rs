@@ -13,6 +13,9 @@
 //! For the heading, `r − x_d` is taken through `ssa` and `x_d` is kept in
 //! `[-π, π)`, so a command across ±π turns the short way.
 
+#[cfg(not(feature = "std"))]
+use keel_math::float::FloatExt as _;
+
 use crate::analysis::second_order_poles;
 use crate::dp::ensure_finite3;
 use crate::error::{ControlError, no_overflow, positive};
@@ -106,7 +109,8 @@ impl ReferenceModel3 {
 /// the factor by which one step of length `h` scales the mode `e^{λt}`, `z = hλ`.
 fn rk4_amplification(z: Complex<f64>) -> f64 {
     let one = Complex::new(1.0, 0.0);
-    (one + z * (one + z * (one / 2.0 + z * (one / 6.0 + z / 24.0)))).norm()
+    let r = one + z * (one + z * (one / 2.0 + z * (one / 6.0 + z / 24.0)));
+    r.re.hypot(r.im) // |R(z)|, as `Complex::norm` computes it
 }
 
 #[cfg(test)]

@@ -1,8 +1,11 @@
 //! Angle wrapping and saturation.
 
+#[cfg(not(feature = "std"))]
+use crate::float::FloatExt as _;
+
 use crate::trig::{atan2, atan2_lanes, sin_cos};
+use core::f64::consts::PI;
 use nalgebra::Vector2;
-use std::f64::consts::PI;
 
 /// Smallest signed angle: maps any angle `x` (rad) to the equivalent angle in
 /// `[-π, π)`.
@@ -101,13 +104,13 @@ impl Direction {
     /// `x² + y²` under- or overflows, every lane takes the scalar path.
     #[inline]
     pub fn polar_lanes<const N: usize>(x: &[f64; N], y: &[f64; N]) -> [Option<(f64, Self)>; N] {
-        let s: [f64; N] = std::array::from_fn(|i| x[i] * x[i] + y[i] * y[i]);
+        let s: [f64; N] = core::array::from_fn(|i| x[i] * x[i] + y[i] * y[i]);
         if !s.iter().all(|s| (f64::MIN_POSITIVE..f64::INFINITY).contains(s)) {
-            return std::array::from_fn(|i| Self::polar(x[i], y[i]));
+            return core::array::from_fn(|i| Self::polar(x[i], y[i]));
         }
-        let r = s.map(f64::sqrt);
+        let r = s.map(|v| v.sqrt());
         let a = atan2_lanes(y, x);
-        std::array::from_fn(|i| Some((r[i], Self::of_parts(x[i], y[i], r[i], a[i]))))
+        core::array::from_fn(|i| Some((r[i], Self::of_parts(x[i], y[i], r[i], a[i]))))
     }
 
     /// [`polar`](Self::polar) where `x² + y²` under- or overflows (or is

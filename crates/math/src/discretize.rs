@@ -13,7 +13,9 @@
 use crate::error::MathError;
 use crate::invalid::{Entry, InvalidInput, Reason};
 use crate::validate::{ensure_finite, ensure_positive_semidefinite};
-use nalgebra::{DMatrix, SMatrix};
+#[cfg(feature = "std")]
+use nalgebra::DMatrix;
+use nalgebra::SMatrix;
 
 /// A discrete-time model `(A_d, B_d, Q_d)` for one sample time.
 #[derive(Debug, Clone, PartialEq)]
@@ -118,6 +120,7 @@ pub fn euler_unchecked<const N: usize, const M: usize, const P: usize>(
 ///
 /// # Errors
 /// As [`euler`]: bad inputs, or a result that overflows.
+#[cfg(feature = "std")]
 pub fn exact<const N: usize, const M: usize, const P: usize>(
     a: &SMatrix<f64, N, N>,
     b: &SMatrix<f64, N, M>,

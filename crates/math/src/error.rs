@@ -37,8 +37,8 @@ impl From<InvalidInput> for MathError {
     }
 }
 
-impl std::fmt::Display for MathError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+impl core::fmt::Display for MathError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             Self::GimbalLock { theta, margin } => {
                 write!(f, "Tzyx is singular: pitch θ = {} rad is within {} rad of ±π/2", Short(*theta), Short(*margin))
@@ -48,4 +48,4 @@ impl std::fmt::Display for MathError {
     }
 }
 
-impl std::error::Error for MathError {}
+impl core::error::Error for MathError {}

@@ -52,10 +52,13 @@
 //! noise; within 1–3 km it stays under a standard GNSS receiver's metre;
 //! beyond that use [`LocalNed`] or re-centre the reference.
 
+#[cfg(not(feature = "std"))]
+use crate::float::FloatExt as _;
+
 use crate::angle::ssa;
 use crate::invalid::{Entry, InvalidInput, Reason};
+use core::f64::consts::FRAC_PI_2;
 use nalgebra::{Matrix3, Vector3};
-use std::f64::consts::FRAC_PI_2;
 
 /// WGS-84 semi-major axis (equatorial radius) `a` (m), NIMA TR8350.2 Table 3.1.
 pub const WGS84_A: f64 = 6_378_137.0;
@@ -369,8 +372,8 @@ impl FlatEarth {
 mod tests {
     use super::*;
     use approx::assert_abs_diff_eq;
+    use core::f64::consts::PI;
     use proptest::prelude::*;
-    use std::f64::consts::PI;
 
     fn llh(lat: f64, lon: f64, h: f64) -> Llh {
         Llh::new(lat, lon, h).unwrap()

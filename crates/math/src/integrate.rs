@@ -4,8 +4,8 @@
 //! functions allocate nothing and never fail: checking `h` is the caller's
 //! (the runner in keel-sim does it once per run).
 
+use core::convert::Infallible;
 use nalgebra::SVector;
-use std::convert::Infallible;
 
 /// Which fixed-step method to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -123,7 +123,7 @@ mod tests {
 
     /// Harmonic oscillator ẍ = −x from (1, 0): x(t) = cos t.
     fn error_at_pi(method: Method, n: usize) -> f64 {
-        let h = std::f64::consts::PI / n as f64;
+        let h = core::f64::consts::PI / n as f64;
         let mut x = Vector2::new(1.0, 0.0);
         for i in 0..n {
             x = step(method, |_, s| Vector2::new(s[1], -s[0]), i as f64 * h, &x, h);

@@ -31,11 +31,26 @@
 //!
 //! What it deliberately does not do: vessel models, estimation or control —
 //! those live in the crates above it. It depends on `nalgebra` only.
+//!
+//! Cargo features: `std` (on by default) and `alloc` (implied by `std`).
+//! Without `std` the crate is `#![no_std]`: the float functions come from
+//! `libm` through [`float::FloatExt`] (with `std` they are `std`'s, bit for
+//! bit) and the errors implement `core::error::Error`. Two functions are
+//! left out: [`discretize::exact`] without `std` (nalgebra's matrix
+//! exponential, which Van Loan's method applies to a dynamic block matrix,
+//! is std-only) and [`validate::symmetric_eigenvalues`] without `alloc` (it
+//! returns a `Vec`). Everything else works on fixed-size nalgebra types and
+//! allocates nothing.
+#![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
+
+#[cfg(all(feature = "alloc", not(feature = "std")))]
+extern crate alloc;
 
 pub mod angle;
 pub mod discretize;
 pub mod error;
+pub mod float;
 pub mod geodesy;
 pub mod integrate;
 pub mod invalid;

@@ -4,6 +4,9 @@
 //! All matrices map body-frame vectors to NED: `vⁿ = R vᵇ`. Angles in radians.
 //! A NaN angle gives a NaN matrix (propagated, never hidden).
 
+#[cfg(not(feature = "std"))]
+use crate::float::FloatExt as _;
+
 use crate::error::MathError;
 use crate::trig::sin_cos;
 use nalgebra::{Matrix2, Matrix3, Matrix6, Vector6};
@@ -179,10 +182,10 @@ mod tests {
 
     #[test]
     fn tzyx_refuses_gimbal_lock() {
-        use std::f64::consts::FRAC_PI_2;
+        use core::f64::consts::FRAC_PI_2;
         assert!(matches!(tzyx(0.1, FRAC_PI_2), Err(MathError::GimbalLock { .. })));
         assert!(matches!(tzyx(0.1, -FRAC_PI_2 + 1e-5), Err(MathError::GimbalLock { .. })));
-        assert!(matches!(tzyx(0.1, FRAC_PI_2 + 2.0 * std::f64::consts::PI), Err(MathError::GimbalLock { .. })));
+        assert!(matches!(tzyx(0.1, FRAC_PI_2 + 2.0 * core::f64::consts::PI), Err(MathError::GimbalLock { .. })));
         assert!(tzyx(0.1, FRAC_PI_2 - 0.01).is_ok());
         let e = tzyx(f64::NAN, 0.0).unwrap_err();
         assert!(matches!(e.invalid(), Some(i) if i.input == "phi" && i.reason == crate::Reason::NotFinite), "{e:?}");

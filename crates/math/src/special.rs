@@ -1,5 +1,8 @@
 //! Special functions.
 
+#[cfg(not(feature = "std"))]
+use crate::float::FloatExt as _;
+
 /// `ln Γ(x)` for `x > 0` by the Lanczos approximation (g = 7, nine
 /// coefficients; Lanczos 1964, SIAM J. Numer. Anal. B 1), with the reflection
 /// `Γ(x) Γ(1 − x) = π / sin(πx)` below 1/2; relative error near 1e-15.

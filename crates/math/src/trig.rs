@@ -12,7 +12,10 @@
 //! of a rig), two lanes to an SSE2 register, with the same bits as [`atan2`]
 //! and [`sin_cos`] lane by lane.
 
-use std::f64::consts::{FRAC_PI_2, PI};
+#[cfg(not(feature = "std"))]
+use crate::float::FloatExt as _;
+
+use core::f64::consts::{FRAC_PI_2, PI};
 
 // Taylor coefficients of sin (odd) and cos (even): ±1/k!.
 const S3: f64 = -1.0 / 6.0;
@@ -55,7 +58,7 @@ const REDUCE_MAX: f64 = 1.0e5;
 const ROUNDER: f64 = 6_755_399_441_055_744.0;
 
 const SIN_PI_8: f64 = 0.382_683_432_365_089_8;
-const SIN_PI_4: f64 = std::f64::consts::FRAC_1_SQRT_2;
+const SIN_PI_4: f64 = core::f64::consts::FRAC_1_SQRT_2;
 const SIN_3PI_8: f64 = 0.923_879_532_511_286_7;
 
 /// `sin(kπ/8)` for `k = 0..16`, correctly rounded (exact at the zeros and
@@ -80,7 +83,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         return series(x);
     }
     // Also true for NaN and ±∞.
-    if x.abs().partial_cmp(&REDUCE_MAX) != Some(std::cmp::Ordering::Less) {
+    if x.abs().partial_cmp(&REDUCE_MAX) != Some(core::cmp::Ordering::Less) {
         return x.sin_cos();
     }
     let (shifted, r) = reduce_eighths(x);
@@ -552,7 +555,7 @@ mod tests {
         if x.abs() <= PI_8_A * 0.5 {
             return series(x);
         }
-        if x.abs().partial_cmp(&REDUCE_MAX) != Some(std::cmp::Ordering::Less) {
+        if x.abs().partial_cmp(&REDUCE_MAX) != Some(core::cmp::Ordering::Less) {
             return x.sin_cos();
         }
         let shifted = x * (8.0 / PI) + ROUNDER;

@@ -7,9 +7,15 @@
 //! reports the pivot that failed, so the message states the test that was
 //! actually made (Golub & Van Loan, *Matrix Computations*, 4th ed., §4.2.5).
 
+#[cfg(not(feature = "std"))]
+use crate::float::FloatExt as _;
 use crate::invalid::{Definiteness, Entry, InvalidInput, Reason};
+#[cfg(all(feature = "alloc", not(feature = "std")))]
+use alloc::vec::Vec;
 use nalgebra::allocator::Allocator;
-use nalgebra::{DMatrix, DefaultAllocator, Dim, Matrix, RawStorage, RawStorageMut, Storage, SymmetricEigen};
+#[cfg(feature = "alloc")]
+use nalgebra::{DMatrix, SymmetricEigen};
+use nalgebra::{DefaultAllocator, Dim, Matrix, RawStorage, RawStorageMut, Storage};
 
 /// Relative tolerance of [`ensure_positive_definite`]: the `k`-th Cholesky
 /// pivot `d_k = m_kk − Σ_{j<k} l_kj²` must exceed `PD_REL_TOL · m_kk`, i.e. no
@@ -133,6 +139,7 @@ pub fn ensure_symmetric<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
 
 /// The eigenvalues of the symmetric part `(m + mᵀ)/2` of a square matrix,
 /// ascending (empty for a 0 × 0 matrix).
+#[cfg(feature = "alloc")]
 pub fn symmetric_eigenvalues<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(m: &Matrix<f64, R, C, S>) -> Vec<f64> {
     let n = m.nrows().min(m.ncols());
     if n == 0 {
@@ -145,6 +152,7 @@ pub fn symmetric_eigenvalues<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(m: &Matri
 }
 
 /// `(m + mᵀ)/2` of the leading `n × n` block, formed without overflow.
+#[cfg(feature = "alloc")]
 fn symmetric_part<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(m: &Matrix<f64, R, C, S>, n: usize) -> DMatrix<f64> {
     DMatrix::from_fn(n, n, |i, j| 0.5 * m[(i, j)] + 0.5 * m[(j, i)])
 }

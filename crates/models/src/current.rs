@@ -6,6 +6,9 @@
 //! `v_cⁿ = R v_cᵇ` gives `v̇_cᵇ = −S(ω_{b/n}^b) v_cᵇ` (eq. (40)). Hydrodynamic
 //! damping acts on the relative velocity `ν_r = ν − [v_cᵇ; 0]` (eq. (38)).
 
+#[cfg(not(feature = "std"))]
+use keel_math::float::FloatExt as _;
+
 use crate::error::ModelError;
 use keel_math::rotation::rzyx;
 use nalgebra::{Vector3, Vector6};

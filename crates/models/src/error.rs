@@ -1,5 +1,7 @@
 //! The typed errors of keel-models.
 
+#[cfg(not(feature = "std"))]
+use alloc::string::String;
 use keel_math::{InvalidInput, MathError};
 
 /// Everything a keel-models constructor or function can refuse. A bad value is

@@ -34,15 +34,30 @@
 //! loads, no hydrodynamic coefficient estimation, no controllers; it reads
 //! vessel data only from strings it is handed (no file I/O). It depends on
 //! keel-math only among Keel's crates.
+//!
+//! Cargo features: `std` (on by default) builds `rig`, `kinetics`, `modes`
+//! and `wamit` (TOML and WAMIT text parsing, faer's eigensolvers). Without
+//! it the crate is `#![no_std]` (it needs `alloc`: a `ThrusterLayout` holds
+//! a `Vec`) and holds [`thruster`], [`current`], [`ship`] and [`error`], with
+//! the float functions from `libm` (see `keel_math::float`); with `std` the
+//! numbers are `std`'s, bit for bit.
+#![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
+
+#[cfg(not(feature = "std"))]
+extern crate alloc;
 
 pub mod current;
 pub mod error;
+#[cfg(feature = "std")]
 pub mod kinetics;
+#[cfg(feature = "std")]
 pub mod modes;
+#[cfg(feature = "std")]
 pub mod rig;
 pub mod ship;
 pub mod thruster;
+#[cfg(feature = "std")]
 pub mod wamit;
 
 pub use error::ModelError;

@@ -1,6 +1,9 @@
 //! Problem 3's simplified ship: first-order Nomoto steering (eq. (59)–(60))
 //! and nonlinear surge (eq. (61)), assuming `u ≫ 0` and `v = 0` so `U = u`.
 
+#[cfg(not(feature = "std"))]
+use keel_math::float::FloatExt as _;
+
 use crate::error::ModelError;
 use keel_math::validate::ensure_finite_slice;
 use keel_math::{Entry, InvalidInput, Reason};

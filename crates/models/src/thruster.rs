@@ -7,11 +7,15 @@
 //! z down, origin CO), forces in newtons, moments in newton-metres,
 //! revolutions `n` in rev/s, angles in radians. `K` is in N/(rev/s)² = N·s².
 
+#[cfg(not(feature = "std"))]
+use alloc::vec::Vec;
+use core::f64::consts::FRAC_PI_2;
 use keel_math::angle::Direction;
+#[cfg(not(feature = "std"))]
+use keel_math::float::FloatExt as _;
 use keel_math::trig::sin_cos;
 use keel_math::{Entry, InvalidInput, Reason, sat, ssa};
 use nalgebra::{Matrix6x2, Vector2, Vector3, Vector6};
-use std::f64::consts::FRAC_PI_2;
 
 /// Everything the thruster model refuses: a bad value in the shared
 /// vocabulary ([`InvalidInput`]), or an index outside the layout.
