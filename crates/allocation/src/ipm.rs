@@ -19,7 +19,13 @@
 //! block-diagonal force Hessian (inverted in closed form per thruster),
 //! leaving one 3 × 3 SPD system in `Δν` (Cholesky). Mehrotra
 //! predictor–corrector: the affine and the centred step share that
-//! factorization. The iterate may overshoot a limit by the limit residual
+//! factorization. The limit is quadratic in `f`, so a full Newton step leaves
+//! `|Δf|²` of it unmet; once the iteration is slow, the corrector carries the
+//! affine step's share, `α_aff² |Δf_aff|²`, as Mehrotra's corrector carries
+//! `Δλ Δu` (without it a
+//! demand just beyond reach, where every thruster saturates and a multiplier
+//! sits on its bound, met its unmet part by forces outside their discs and
+//! stalled). The iterate may overshoot a limit by the limit residual
 //! `|f|² + u − 1` (at most 1e-9 on return), which the caller projects away.
 
 use crate::MAX_THRUSTERS;
@@ -58,6 +64,10 @@ const ACCEPT_REL: f64 = 1e-6;
 /// A solution that meets the residual tolerances is returned once its
 /// certified gap is below `CONVERGED_REL · (1 + |P|)`.
 const CONVERGED_REL: f64 = 1e-9;
+/// In the second pass of the dual Newton rescue, a multiplier within this
+/// fraction of its bound whose gradient points outward is held (the ε-active
+/// set of Bertsekas' projected Newton method); the first pass uses 1e-12.
+const BOUND_TOL: f64 = 1e-6;
 
 /// One thruster's share of the problem.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -274,7 +284,7 @@ impl Ipm {
             }
             rc.sp = -fac.zp.component_mul(&x.sp);
             rc.sm = -fac.zm.component_mul(&x.sm);
-            let Some(aff) = self.direction(&x, &fac, &rc) else { break };
+            let Some(aff) = self.direction(&x, &fac, &rc, &fac.ru) else { break };
             let alpha_aff = self.max_step(&x, &fac, &aff).min(1.0);
             let mu_aff = self.mu(&x, &aff, alpha_aff) / m;
             let sigma = (mu_aff / mu).clamp(0.0, 1.0).powi(3);
@@ -290,7 +300,19 @@ impl Ipm {
                 rc.sp[j] = smu - fac.zp[j] * x.sp[j] - aff.nu[j] * aff.sp[j];
                 rc.sm[j] = smu - fac.zm[j] * x.sm[j] + aff.nu[j] * aff.sm[j];
             }
-            let Some(d) = self.direction(&x, &fac, &rc) else { break };
+            // Second-order term of the limit |f|² + u − 1 along the affine
+            // step, once the iteration is slow (before, the plain Mehrotra
+            // step: the answers that converge quickly are bit for bit those
+            // the verification evidence was computed with).
+            let mut ru2 = fac.ru;
+            if k >= SAFE_AFTER {
+                for (i, bl) in self.blocks.iter().enumerate() {
+                    if bl.on {
+                        ru2[i] += alpha_aff * alpha_aff * aff.f[i].norm_squared();
+                    }
+                }
+            }
+            let Some(d) = self.direction(&x, &fac, &rc, &ru2) else { break };
             let alpha = (STEP_FRACTION * self.max_step(&x, &fac, &d)).min(1.0);
             for (i, bl) in self.blocks.iter().enumerate() {
                 if bl.on {
@@ -305,7 +327,15 @@ impl Ipm {
         }
         // Not converged: finish on the dual from the best multipliers seen.
         let nu0 = best.map_or(x.nu, |s| s.cert.nu);
-        let rescued = self.dual_newton(&nu0, b_given, MAX_ITER);
+        let mut rescued = self.dual_newton(&nu0, b_given, MAX_ITER, 1e-12);
+        if rescued.cert.gap() > GAP_ABS + GAP_REL * rescued.cert.primal.abs() {
+            // A multiplier that creeps towards its bound without reaching
+            // it: again, holding it once it is within `BOUND_TOL`.
+            let held = self.dual_newton(&rescued.cert.nu, b_given, MAX_ITER, BOUND_TOL);
+            if held.cert.gap() < rescued.cert.gap() {
+                rescued = IpmSolution { iterations: rescued.iterations + held.iterations, ..held };
+            }
+        }
         let rescued = IpmSolution { iterations: MAX_ITER + rescued.iterations, ..rescued };
         let pick = match best {
             Some(s) if s.cert.gap() <= rescued.cert.gap() => s,
@@ -338,7 +368,7 @@ impl Ipm {
     /// rises. Every iterate is dual feasible and its forces primal feasible,
     /// so the certificate holds at every step. Used when the interior-point
     /// iteration does not reach its tolerance.
-    fn dual_newton(&self, nu0: &Vector3<f64>, b: &Vector3<f64>, max_iter: u32) -> IpmSolution {
+    fn dual_newton(&self, nu0: &Vector3<f64>, b: &Vector3<f64>, max_iter: u32, bound_tol: f64) -> IpmSolution {
         let bc = self.clip(b);
         // Where the demand was clipped the multiplier is known exactly
         // (`−c_j sign b_j`, see `certify`) and held there.
@@ -374,8 +404,8 @@ impl Ipm {
             let mut step = Vector3::zeros();
             let mut free = [true; 3];
             for j in 0..3 {
-                let at_top = nu[j] >= self.c[j] * (1.0 - 1e-12) && grad[j] > 0.0;
-                let at_bottom = nu[j] <= -self.c[j] * (1.0 - 1e-12) && grad[j] < 0.0;
+                let at_top = nu[j] >= self.c[j] * (1.0 - bound_tol) && grad[j] > 0.0;
+                let at_bottom = nu[j] <= -self.c[j] * (1.0 - bound_tol) && grad[j] < 0.0;
                 free[j] = !(at_top || at_bottom || held[j]);
             }
             let reg = 1e-12 * (1.0 + h.trace());
@@ -408,7 +438,11 @@ impl Ipm {
                 let trial = clip_nu(nu + step * t);
                 let ft = self.forces_at(&trial);
                 let ct = self.certify(&ft, &trial, b);
-                if ct.dual >= d0 + 1e-4 * grad.dot(&(trial - nu)) && ct.dual >= d0 {
+                // Near the optimum the rise of `D` is below the rounding of
+                // its terms (of order `c·|b|`, which cancel to `D`), so a step
+                // that shrinks the certified gap is taken as well.
+                let rises = ct.dual >= d0 + 1e-4 * grad.dot(&(trial - nu)) && ct.dual >= d0;
+                if rises || ct.gap() < 0.5 * cert.gap() {
                     nu = trial;
                     f = ft;
                     cert = ct;
@@ -479,13 +513,14 @@ impl Ipm {
 
     /// The Newton direction for complementarity right-hand sides `rc`:
     /// `Δu = −r_u − 2fᵀΔf`, `Δλ = (rc − λΔu)/u`, `Δs± = (rc± ∓ s±Δν)/z±`, and
-    /// `H Δf + AᵀΔν = −(r_f + 2f (rc + λ r_u)/u)`.
-    fn direction(&self, x: &Point, fac: &Factor, rc: &Rc) -> Option<Point> {
+    /// `H Δf + AᵀΔν = −(r_f + 2f (rc + λ r_u)/u)`, with the limit residual
+    /// `r_u` given (the corrector adds its second-order term).
+    fn direction(&self, x: &Point, fac: &Factor, rc: &Rc, ru: &[f64; MAX_THRUSTERS]) -> Option<Point> {
         let mut rho = [Vector2::zeros(); MAX_THRUSTERS];
         let mut rhs = fac.rp + rc.sp.component_div(&fac.zp) - rc.sm.component_div(&fac.zm);
         for (i, bl) in self.blocks.iter().enumerate() {
             if bl.on {
-                rho[i] = fac.rf[i] + (2.0 * (rc.lam[i] + x.lam[i] * fac.ru[i]) / x.u[i]) * x.f[i];
+                rho[i] = fac.rf[i] + (2.0 * (rc.lam[i] + x.lam[i] * ru[i]) / x.u[i]) * x.f[i];
                 rhs -= bl.a * (fac.hinv[i] * rho[i]);
             }
         }
@@ -502,7 +537,7 @@ impl Ipm {
             if bl.on {
                 let df = -(fac.hinv[i] * (rho[i] + bl.a.tr_mul(&dnu)));
                 d.f[i] = df;
-                d.u[i] = -fac.ru[i] - 2.0 * x.f[i].dot(&df);
+                d.u[i] = -ru[i] - 2.0 * x.f[i].dot(&df);
                 let n2 = x.f[i].norm_squared();
                 d.lam[i] = if x.u[i] < 0.25 && n2 > 0.25 {
                     // Near the limit, from the radial part of the linearised

@@ -47,9 +47,15 @@ fn certificate(con: &Constrained, s: &ConstrainedSolution, tau: &Vector3<f64>, w
 }
 
 fn check(con: &Constrained, s: &ConstrainedSolution, tau: &Vector3<f64>, w: &[f64]) {
+    check_to(con, s, tau, w, 1e-8);
+}
+
+/// [`check`] with the certified gap allowed up to `rel · (1 + |P|)`.
+fn check_to(con: &Constrained, s: &ConstrainedSolution, tau: &Vector3<f64>, w: &[f64], rel: f64) {
     assert_eq!(s.method, SolveMethod::Specialized);
     let (p, d) = certificate(con, s, tau, w);
-    let tol = 1e-8 * (1.0 + p.abs());
+    let tol = rel * (1.0 + p.abs());
+    assert!(s.duality_gap <= tol, "demand {tau}: reported gap {}", s.duality_gap);
     assert!(p - d <= tol && p - d >= -tol, "demand {tau}: gap {} (P {p}, D {d})", p - d);
     assert!((s.cost - p).abs() <= 1e-9 * (1.0 + p.abs()), "cost {} vs {p}", s.cost);
     for (i, t) in con.layout().thrusters().iter().enumerate() {
@@ -183,4 +189,81 @@ fn huge_demands_get_the_best_allocation_with_the_unmet_part() {
         con.solve(&Vector3::new(f64::INFINITY, 0.0, 0.0)),
         Err(AllocationError::Invalid(keel_math::InvalidInput { input: "tau", entry: keel_math::Entry::Index(1), .. }))
     ));
+}
+
+/// A capability bisection (keel-capability's `losing_thrusters_never_raises_capability`,
+/// intact rig, 266.02°) stalled on this demand: it lies 2.5 N beyond what the
+/// four thrusters reach in sway, so at the optimum all four run at their limit
+/// and the sway multiplier sits on its bound. The forces then met the demand
+/// by overshooting their discs by the unmet part (limit residual 3e-6), and
+/// each full Newton step left `|Δf|²` of it behind: 60 iterations, gap 1e-2,
+/// `NotConverged`. With the second-order term of the limit constraint in the
+/// corrector (from the twelfth iteration) it converges, with every failure
+/// pattern, in well under the 60-iteration cap and without the rescue.
+#[test]
+fn issue_19_boundary_demand_of_a_capability_bisection_converges() {
+    let layout = ThrusterLayout::exam2018();
+    let tau = Vector3::new(-601093.8741333979, -3142350.828673842, 1385270.3788166782);
+    for pattern in 0u32..15 {
+        let mut con = Constrained::new(&layout, &[1.0; 4]).unwrap();
+        for i in (0..4).filter(|i| pattern & (1 << i) != 0) {
+            con.fail(i).unwrap();
+        }
+        let s = con.solve(&tau).unwrap_or_else(|e| panic!("pattern {pattern:04b}: {e}"));
+        check(&con, &s, &tau, &[1.0; 4]);
+        assert!(s.iterations < 40, "pattern {pattern:04b}: {} iterations", s.iterations);
+        if pattern == 0 {
+            // Beyond reach in sway only, by a few newtons: every thruster at
+            // its limit, X and N met.
+            assert_eq!(s.active_limits(), vec![0, 1, 2, 3]);
+            assert!(s.slack.y < -1.0 && s.slack.y > -5.0, "{}", s.slack);
+            assert!(s.slack.x.abs() < 1e-3 && s.slack.z.abs() < 1e-2, "{}", s.slack);
+        }
+    }
+}
+
+/// Demands driven onto the boundary of what the thrusters reach, the way a
+/// capability search drives them: per failure pattern and direction (uniform
+/// in the scaled demand space), bisect the magnitude until the unmet part
+/// changes from zero to more than 1 mN, then solve just inside and just
+/// outside. Every one is answered by the interior-point method with its gap
+/// certified independently (here) within the acceptance bound of a stalled
+/// solve, `1e-6 (1 + |C|)`, and most within `1e-8`.
+#[test]
+fn boundary_demands_after_every_failure_pattern_are_answered_and_certified() {
+    let layout = ThrusterLayout::exam2018();
+    let mut rng = StdRng::seed_from_u64(266);
+    let scale = Vector3::new(3.2e6, 3.2e6, 3.2e6 * 40f64.hypot(20.0));
+    let (mut total, mut tight) = (0, 0);
+    for pattern in 0u32..15 {
+        let mut con = Constrained::new(&layout, &[1.0; 4]).unwrap();
+        for i in (0..4).filter(|i| pattern & (1 << i) != 0) {
+            con.fail(i).unwrap();
+        }
+        for _ in 0..12 {
+            let dir = demand(&mut rng).component_div(&scale).normalize().component_mul(&scale);
+            let mut unmet = |con: &mut Constrained, t: f64| {
+                let tau = dir * t;
+                let s = con.solve(&tau).unwrap_or_else(|e| panic!("pattern {pattern:04b}, {:?}: {e}", tau.as_slice()));
+                check_to(con, &s, &tau, &[1.0; 4], 1e-6);
+                total += 1;
+                tight += usize::from(s.duality_gap <= 1e-8 * (1.0 + s.cost));
+                s.slack.amax() > 1e-3
+            };
+            let (mut lo, mut hi) = (0.0, 2.0);
+            for _ in 0..40 {
+                let mid = 0.5 * (lo + hi);
+                if unmet(&mut con, mid) {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            for t in [lo * (1.0 - 1e-9), lo, hi, hi * (1.0 + 1e-9)] {
+                unmet(&mut con, t);
+            }
+        }
+    }
+    assert_eq!(total, 15 * 12 * 44);
+    assert!(tight as f64 >= 0.98 * total as f64, "{tight} of {total} within 1e-8");
 }

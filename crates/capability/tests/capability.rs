@@ -46,7 +46,6 @@ fn max_utilisation(cap: &Capability<CoefficientLoads>, case: &FailureCase, wind:
 }
 
 #[test]
-#[ignore = "the always-answer IPM (issue #19) returns NotConverged on some boundary demands after a failure; run with --ignored"]
 fn at_each_limit_demand_is_met_a_thruster_saturates_and_one_percent_more_is_not_held() {
     let cap = analysis();
     for case in [FailureCase::intact(), FailureCase::single(0), FailureCase::single(3)] {
@@ -137,17 +136,16 @@ fn bisection_agrees_with_a_brute_force_grid() {
 }
 
 #[test]
-#[ignore = "the always-answer IPM (issue #19) returns NotConverged on some boundary demands after a failure; run with --ignored"]
 fn a_symmetric_vessel_gives_a_symmetric_rose() {
     // Bisection to 1e-7 m/s: closer to the boundary the allocator's certified
     // gap (≤ 1e-6 relative on stalled solves) decides, not the geometry.
     let cap = analysis().with_wind_tolerance(1e-7).unwrap();
     let dirs: Vec<f64> = (0..=180).step_by(5).map(f64::from).collect();
     let mirrored: Vec<f64> = dirs.iter().map(|d| (360.0 - d) % 360.0).collect();
-    for case in [FailureCase::intact(), FailureCase::single(1)] {
+    for case in [FailureCase::intact(), FailureCase::group("port pair", &[2, 4], 4).unwrap()] {
         let a = cap.rose(&case, &dirs).unwrap();
         // Mirroring the environment mirrors the vessel: thruster 1 ↔ 2, 3 ↔ 4,
-        // so the mirrored case of thruster 2 lost is thruster 1 lost.
+        // so the mirrored case of {2, 4} is {1, 3}.
         let mirror_case =
             if case.failed().is_empty() { case.clone() } else { FailureCase::group("stbd pair", &[1, 3], 4).unwrap() };
         let b = cap.rose(&mirror_case, &mirrored).unwrap();
@@ -175,8 +173,7 @@ fn a_symmetric_vessel_gives_a_symmetric_rose() {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
     #[test]
-    #[ignore = "the always-answer IPM (issue #19) returns NotConverged on some boundary demands after a failure; run with --ignored"]
-    fn losing_thrusters_never_raises_capability(mask in 1u8..15, extra in 0usize..4, dir in 0.0f64..360.0) {
+        fn losing_thrusters_never_raises_capability(mask in 1u8..15, extra in 0usize..4, dir in 0.0f64..360.0) {
         let cap = analysis();
         let group: Vec<usize> = (0..4).filter(|i| mask & (1 << i) != 0).map(|i| i + 1).collect();
         let smaller = FailureCase::group("g", &group, 4).unwrap();
@@ -195,7 +192,6 @@ proptest! {
 }
 
 #[test]
-#[ignore = "the always-answer IPM (issue #19) returns NotConverged on some boundary demands after a failure; run with --ignored"]
 fn shards_merged_equal_one_run() {
     let cap = analysis();
     let mut cases = vec![FailureCase::intact()];
