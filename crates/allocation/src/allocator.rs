@@ -2,13 +2,15 @@
 //! commands out in the layout's own numbering, and thrusters taken out of
 //! and returned to service.
 
-use crate::{AllocationError, AzimuthCommands, Constrained, PseudoInverse};
+use crate::{AllocationError, AzimuthCommands, Constrained, PseudoInverse, RateAware};
 use nalgebra::Vector3;
 
 /// A thrust allocator over a fixed [`ThrusterLayout`](crate::ThrusterLayout):
-/// [`PseudoInverse`] (eq. (55)–(56), limits ignored) and [`Constrained`]
-/// (thrust limits as second-order cones) both implement it, so a loop such
-/// as [`ThrusterDrive`](crate::ThrusterDrive) can take either.
+/// [`PseudoInverse`] (eq. (55)–(56), limits ignored), [`Constrained`]
+/// (thrust limits as second-order cones) and [`RateAware`] (also rate,
+/// sector and power limits; each call is one sample and advances its state)
+/// implement it, so a loop such as [`ThrusterDrive`](crate::ThrusterDrive)
+/// can take any of them.
 ///
 /// Commands are always in the layout's numbering, failed thrusters included
 /// (they are commanded `(0, 0)`); the allocator, not its caller, keeps track
@@ -93,6 +95,31 @@ impl Allocator for Constrained {
     }
 }
 
+/// One call is one sample of [`RateAware::solve`]: the commands are reachable
+/// from the state it keeps, which then advances to them.
+impl Allocator for RateAware {
+    fn len(&self) -> usize {
+        self.layout().len()
+    }
+
+    fn allocate_into(&mut self, tau3: &Vector3<f64>, out: &mut AzimuthCommands) -> Result<(), AllocationError> {
+        *out = self.solve(tau3)?.commands;
+        Ok(())
+    }
+
+    fn fail(&mut self, index: usize) -> Result<(), AllocationError> {
+        RateAware::fail(self, index)
+    }
+
+    fn restore(&mut self, index: usize) -> Result<(), AllocationError> {
+        RateAware::restore(self, index)
+    }
+
+    fn failed(&self) -> &[bool] {
+        RateAware::failed(self)
+    }
+}
+
 impl<A: Allocator + ?Sized> Allocator for Box<A> {
     fn len(&self) -> usize {
         (**self).len()
@@ -155,6 +182,37 @@ mod tests {
             assert!(matches!(a.fail(4), Err(AllocationError::IndexOutOfRange { index: 4, len: 4 })));
             assert_eq!(a.failed(), [false; 4], "a refused call leaves the allocator unchanged");
         }
+    }
+
+    /// Through the trait the rate-aware allocator, sample after sample, turns
+    /// and spins up to meet a feasible demand with thruster 2 failed and
+    /// commanded idle; restored, it takes part again; a bad index is refused
+    /// and leaves it unchanged. Control: a single sample from rest cannot meet
+    /// the demand (the rates forbid it).
+    #[test]
+    fn rate_aware_fails_and_restores_through_the_trait() {
+        let layout = ThrusterLayout::exam2018();
+        let tau = Vector3::new(2e5, -1e5, 5e6);
+        let mut a: Box<dyn Allocator> = Box::new(RateAware::new(&layout, &[1.0; 4], 0.1).unwrap());
+        a.fail(1).unwrap();
+        assert_eq!(a.failed(), [false, true, false, false]);
+        let mut out = AzimuthCommands::zeros(0);
+        let mut errs = Vec::new();
+        for _ in 0..200 {
+            a.allocate_into(&tau, &mut out).unwrap();
+            assert_eq!(out.as_slice()[1].0, 0.0);
+            let g = layout.generalized_force(out.as_slice());
+            errs.push((Vector3::new(g[0], g[1], g[5]) - tau).component_div(&Vector3::new(1e5, 1e5, 1e7)).norm());
+        }
+        assert!(errs[0] > 0.1, "one sample from rest already meets it: {}", errs[0]);
+        assert!(errs[199] < 1e-3, "not met after 20 s: {}", errs[199]);
+        a.restore(1).unwrap();
+        for _ in 0..50 {
+            a.allocate_into(&tau, &mut out).unwrap();
+        }
+        assert!(out.as_slice()[1].0 > 0.0, "the restored thruster takes part");
+        assert!(matches!(a.fail(4), Err(AllocationError::IndexOutOfRange { index: 4, len: 4 })));
+        assert_eq!(a.failed(), [false; 4]);
     }
 
     /// The pseudo-inverse needs rank 3: with three azimuths gone one is left,

@@ -58,6 +58,12 @@ pub const MAX_SECTORS: usize = 4;
 /// Slack penalty per unit of scaled unmet demand (as in [`Constrained`]).
 const SLACK_PENALTY: f64 = 1e4;
 
+/// Half-width (rad) of a forbidden sector's edges: an angle within it of an
+/// edge counts as on the edge ([`ForbiddenSector::contains`]), and a turn
+/// toward a sector stops twice as far short of it, so rounding in `α₀ + Δα`
+/// and its reduction modulo 2π never puts a command inside.
+const SECTOR_EDGE: f64 = 1e-9;
+
 /// A sector of directions an azimuth's thrust may not point into, for
 /// example where its wash would hit another thruster or a pontoon: the open
 /// arc counter-clockwise (positive yaw, body frame) from `from` to `to`. Its
@@ -99,10 +105,12 @@ impl ForbiddenSector {
         self.width
     }
 
-    /// Whether `angle` (rad, any value) lies strictly inside the sector.
+    /// Whether `angle` (rad, any value) lies inside the sector by more than
+    /// 1 nrad: an angle on an edge, to within the rounding of reducing it
+    /// modulo 2π, is allowed.
     pub fn contains(&self, angle: f64) -> bool {
         let d = (angle - self.start).rem_euclid(TAU);
-        d > 0.0 && d < self.width
+        d > SECTOR_EDGE && d < self.width - SECTOR_EDGE
     }
 
     fn overlaps(&self, other: &Self) -> bool {
@@ -335,6 +343,16 @@ impl RateAware {
         self.h
     }
 
+    /// Per thruster, whether it is marked failed.
+    pub fn failed(&self) -> &[bool] {
+        &self.failed[..self.layout.len()]
+    }
+
+    /// The layout, including failed thrusters.
+    pub fn layout(&self) -> &ThrusterLayout {
+        &self.layout
+    }
+
     /// Marks thruster `index` (0-based) as failed: it is commanded `n = 0`
     /// and takes no part. On error nothing changes.
     pub fn fail(&mut self, index: usize) -> Result<(), AllocationError> {
@@ -441,8 +459,15 @@ impl RateAware {
             if s.contains(alpha0) {
                 continue;
             }
-            plus = plus.min((s.start - alpha0).rem_euclid(TAU));
-            minus = minus.min((alpha0 - (s.start + s.width)).rem_euclid(TAU));
+            // Where α₀ lies past the sector's start, counter-clockwise.
+            let u = (alpha0 - s.start).rem_euclid(TAU);
+            // On the start edge (to within SECTOR_EDGE) the way + is blocked;
+            // on the end edge the way − is.
+            let to_start = if u <= SECTOR_EDGE { 0.0 } else { TAU - u };
+            let past_end = u - s.width;
+            let to_end = if past_end.abs() <= SECTOR_EDGE { 0.0 } else { past_end.rem_euclid(TAU) };
+            plus = plus.min((to_start - 2.0 * SECTOR_EDGE).max(0.0));
+            minus = minus.min((to_end - 2.0 * SECTOR_EDGE).max(0.0));
         }
         (minus.min(delta), plus.min(delta))
     }

@@ -48,7 +48,6 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(128))]
 
     #[test]
-    #[ignore = "found a forbidden-sector violation (case kept in rate_aware.proptest-regressions): issue #19 stays open; run with --ignored"]
     fn no_rate_sector_or_power_constraint_is_ever_violated(
         demands in proptest::collection::vec((-4e6f64..4e6, -4e6f64..4e6, -1.5e8f64..1.5e8), 1..6),
         n0 in proptest::collection::vec(0.0f64..2.0, 4),
@@ -238,4 +237,36 @@ fn bad_state_and_sample_time_are_refused_and_leave_the_state() {
     assert!(ra.set_state(&[(1.0, f64::INFINITY); 4]).is_err());
     assert!(ra.solve(&Vector3::new(f64::NAN, 0.0, 0.0)).is_err());
     assert_eq!(ra.state(), &[(1.0, 0.5); 4]);
+}
+
+/// The proptest case that found a command inside a sector: thruster 4 starts
+/// 0.3° outside its 165°–195° sector and a turn limited to the sector's edge
+/// ended, after `α₀ + Δα` and its reduction modulo 2π, one rounding inside it.
+/// Edges now count to within 1 nrad and a turn stops short of them; an angle
+/// a microradian inside still counts as inside (the control).
+#[test]
+fn a_turn_onto_a_sector_edge_never_ends_inside_it() {
+    let sec = ForbiddenSector::from_degrees(165.0, 195.0).unwrap();
+    for edge in [165f64.to_radians(), 195f64.to_radians(), -165f64.to_radians()] {
+        for k in -3..=3 {
+            let a = edge + f64::from(k) * f64::EPSILON * 4.0;
+            assert!(!sec.contains(a), "{a} on the edge counts as inside");
+        }
+    }
+    assert!(sec.contains(165f64.to_radians() + 1e-6) && sec.contains(195f64.to_radians() - 1e-6));
+    let layout = ThrusterLayout::exam2018();
+    let mut ra = RateAware::new(&layout, &[1.0; 4], H).unwrap();
+    with_sectors(&mut ra);
+    for a0 in [-2.874762927607839, -2.8797932657906435, 2.879793265790644, -2.87] {
+        ra.set_state(&[(1.0, 0.0), (1.0, 0.0), (1.0, 0.0), (1.0, a0)]).unwrap();
+        for tau in [Vector3::zeros(), Vector3::new(-3e6, 0.0, 0.0), Vector3::new(0.0, 0.0, 6.6e7)] {
+            let before = ra.state().to_vec();
+            let s = ra.solve(&tau).unwrap();
+            let a = s.commands.as_slice()[3].1;
+            for sec in sectors_of(3) {
+                assert!(!sec.contains(a), "a0 {a0}, demand {tau}: {a} inside");
+            }
+            ra.set_state(&before).unwrap();
+        }
+    }
 }
