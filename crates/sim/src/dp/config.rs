@@ -1,0 +1,290 @@
+//! The one DP configuration (`cargo xtask sim dp` parses it) and how it
+//! builds either loop.
+
+use super::point::{DpLoop, ThrustPoint};
+use super::thrusters::ThrusterDp;
+use super::{DpError, config_error};
+use keel_allocation::{AllocationError, Allocator, Constrained, PseudoInverse, ThrusterDrive};
+use keel_control::dp::{DpGains, DpPid};
+use keel_control::reference::ReferenceModel3;
+use keel_math::integrate::Method;
+use keel_models::rig::Rig;
+use keel_models::thruster::ThrusterLayout;
+use nalgebra::{SVector, Vector3, Vector6};
+
+/// Which thrust allocator turns `τ₃` into thruster commands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AllocatorKind {
+    /// Unconstrained weighted pseudo-inverse, eq. (55)–(56) (limits enforced
+    /// only by the actuator's clamp on `n`).
+    PseudoInverse,
+    /// Thrust limits `|F_i| ≤ F_max,i` as second-order cones
+    /// ([`Constrained::solve`]): keel-allocation's specialised interior-point
+    /// method, with the conic solver clarabel as its fallback.
+    Constrained,
+}
+
+impl AllocatorKind {
+    /// The allocator for `layout`, equal weights.
+    ///
+    /// # Errors
+    /// As [`PseudoInverse::unweighted`] and [`Constrained::new`].
+    pub fn build(self, layout: &ThrusterLayout) -> Result<Box<dyn Allocator + Send>, AllocationError> {
+        Ok(match self {
+            AllocatorKind::PseudoInverse => Box::new(PseudoInverse::unweighted(layout)?),
+            AllocatorKind::Constrained => Box::new(Constrained::new(layout, &vec![1.0; layout.len()])?),
+        })
+    }
+}
+
+/// The TOML names of keel-math's [`Method`] (`euler`, `rk4`), for serde.
+#[allow(dead_code, reason = "a serde remote definition: its variants mirror Method's and are never built")]
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(remote = "Method", rename_all = "kebab-case")]
+enum MethodKey {
+    Euler,
+    Rk4,
+}
+
+/// A set-point change: from `time` (s) on, hold `setpoint = [x, y, ψ]` (NED; m, m, rad).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SetpointChange {
+    /// When the new set-point is commanded (s).
+    pub time: f64,
+    /// The new `[x, y, ψ]` (m, m, rad).
+    pub setpoint: [f64; 3],
+}
+
+/// A thruster failure: from `time` (s) on, thruster `thruster` (1-based, the
+/// layout's numbering) produces no thrust, and the allocator re-plans
+/// without it ([`Allocator::fail`]).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Failure {
+    /// When it fails (s).
+    pub time: f64,
+    /// Which thruster (1-based).
+    pub thruster: usize,
+}
+
+/// The one DP configuration (TOML/serde), what `cargo xtask sim dp` parses:
+/// every key has a default, so an empty file is the default scenario: the
+/// printed rig (`exam2018`) with its four azimuths
+/// (`ThrusterLayout::exam2018`, 800 kN each, 2 s revolution lag, 12 °/s
+/// turning), holding the origin in a 0.5 m/s current (0.4 N, 0.3 E), PID of
+/// eq. (44)/(46) with natural periods 150/180/120 s and ζ = 1, constrained
+/// allocation, reference model on, RK4 at h = 0.1 s for 600 s.
+/// [`build`](Self::build) gives the loop through the thrusters;
+/// [`point_loop`](Self::point_loop) the same rig, PID, current and start
+/// with `τ₃` applied at one point.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ThrusterConfig {
+    /// Built-in rig dataset name (`exam2018` or `rig-full`).
+    pub rig: String,
+    /// Closed-loop natural periods in surge, sway, yaw (s); ω = 2π/T.
+    pub periods_s: [f64; 3],
+    /// Relative damping ratios in surge, sway, yaw.
+    pub zeta: [f64; 3],
+    /// Add integral action with `Ki = Kp diag(ω/10)`.
+    pub integral: bool,
+    /// NED current (m/s).
+    pub current_n: [f64; 3],
+    /// Thrust allocator.
+    pub allocator: AllocatorKind,
+    /// Time constant of each thruster's revolution lag (s); 0 for none.
+    pub lag_s: f64,
+    /// Smooth set-point changes with the third-order reference model.
+    pub reference: bool,
+    /// Reference-model periods in x, y, ψ (s); ω = 2π/T.
+    pub reference_periods_s: [f64; 3],
+    /// Reference-model damping ratios.
+    pub reference_zeta: [f64; 3],
+    /// Set-point at the start `[x, y, ψ]` (m, m, rad).
+    pub setpoint: [f64; 3],
+    /// Set-point changes during the run.
+    pub setpoints: Vec<SetpointChange>,
+    /// An optional thruster failure.
+    pub failure: Option<Failure>,
+    /// Initial `η = [x, y, z, φ, θ, ψ]` (m, rad); the rig starts at rest.
+    pub eta0: [f64; 6],
+    /// Rig integrator (`euler` or `rk4`).
+    #[serde(with = "MethodKey")]
+    pub integrator: Method,
+    /// Sample time of controller, allocation, thrusters and integrator (s).
+    pub h: f64,
+    /// Duration (s).
+    pub duration: f64,
+}
+
+impl Default for ThrusterConfig {
+    fn default() -> Self {
+        Self {
+            rig: "exam2018".into(),
+            periods_s: [150.0, 180.0, 120.0],
+            zeta: [1.0; 3],
+            integral: true,
+            current_n: [0.4, 0.3, 0.0],
+            allocator: AllocatorKind::Constrained,
+            lag_s: 2.0,
+            reference: true,
+            reference_periods_s: [200.0, 200.0, 150.0],
+            reference_zeta: [1.0; 3],
+            setpoint: [0.0; 3],
+            setpoints: Vec::new(),
+            failure: None,
+            eta0: [0.0; 6],
+            integrator: Method::Rk4,
+            h: 0.1,
+            duration: 600.0,
+        }
+    }
+}
+
+fn omegas(key: &str, periods: [f64; 3]) -> Result<[f64; 3], DpError> {
+    let mut omega = [0.0; 3];
+    for (i, (w, t)) in omega.iter_mut().zip(periods).enumerate() {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(config_error(&format!("{key}[{i}]"), format!("must be a positive period in s, got {t}")));
+        }
+        *w = 2.0 * std::f64::consts::PI / t;
+    }
+    Ok(omega)
+}
+
+fn check_zeta(key: &str, zeta: [f64; 3]) -> Result<(), DpError> {
+    for (i, z) in zeta.iter().enumerate() {
+        if !(z.is_finite() && *z > 0.0) {
+            return Err(config_error(&format!("{key}[{i}]"), format!("must be positive, got {z}")));
+        }
+    }
+    Ok(())
+}
+
+/// Every entry of `v` finite, else a config error naming `key[i]`.
+fn finite_key(key: &str, v: &[f64]) -> Result<(), DpError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(config_error(&format!("{key}[{i}]"), format!("must be finite, got {}", v[i]))),
+        None => Ok(()),
+    }
+}
+
+impl ThrusterConfig {
+    /// The rig and the PID of eq. (44)/(46) (`Ki = Kp diag(ω/10)` with
+    /// `integral`, no thrust limits), after checking every key both loops
+    /// use; errors name the key.
+    fn rig_and_pid(&self) -> Result<(Rig, DpPid), DpError> {
+        let rig = Rig::builtin(&self.rig).map_err(|e| config_error("rig", e.to_string()))?;
+        let omega = omegas("periods_s", self.periods_s)?;
+        check_zeta("zeta", self.zeta)?;
+        if !(self.h.is_finite() && self.h > 0.0) {
+            return Err(config_error("h", format!("must be a positive sample time in s, got {}", self.h)));
+        }
+        if !(self.duration.is_finite() && self.duration >= self.h) {
+            return Err(config_error("duration", format!("must be at least h = {} s, got {}", self.h, self.duration)));
+        }
+        finite_key("current_n", &self.current_n)?;
+        finite_key("setpoint", &self.setpoint)?;
+        finite_key("eta0", &self.eta0)?;
+        let dof3 = rig.reduce_3dof();
+        let mut gains = DpGains::pole_placement(&dof3.m, &dof3.d, omega, self.zeta)?;
+        if self.integral {
+            gains = gains.with_integral_rule(omega)?;
+        }
+        let pid = DpPid::new(gains, [f64::INFINITY; 3], self.h)?;
+        Ok((rig, pid))
+    }
+
+    /// The τ-at-a-point loop of this configuration: the same rig, PID,
+    /// current, set-point, start pose and `h`, with the PID's `τ₃` applied at
+    /// `thrust` instead of through the thrusters (the allocator, thruster,
+    /// reference-model, set-point-change and failure keys are not used).
+    ///
+    /// # Errors
+    /// [`DpError::Config`] naming the key of a bad shared value.
+    pub fn point_loop(&self, thrust: ThrustPoint) -> Result<DpLoop, DpError> {
+        let (rig, pid) = self.rig_and_pid()?;
+        let current = Vector3::from(self.current_n);
+        Ok(DpLoop::new(rig, pid, current, thrust, Vector3::from(self.setpoint), Vector6::from(self.eta0)))
+    }
+
+    /// The thruster layout the loop through the thrusters drives (the rig's
+    /// four azimuths, `ThrusterLayout::exam2018`).
+    pub fn layout(&self) -> ThrusterLayout {
+        ThrusterLayout::exam2018()
+    }
+
+    /// Builds the loop through the thrusters this configuration describes.
+    ///
+    /// # Errors
+    /// [`DpError::Config`] naming the key of a bad value (rig, periods,
+    /// damping, current, set-points and their times, initial pose, lag,
+    /// failure index or time, h, duration), [`DpError::Allocation`] if the
+    /// layout cannot be allocated.
+    pub fn build(&self) -> Result<ThrusterDp, DpError> {
+        let (rig, pid) = self.rig_and_pid()?;
+        let layout = self.layout();
+        let lag = if self.lag_s == 0.0 {
+            None
+        } else if self.lag_s.is_finite() && self.lag_s > 0.0 {
+            Some(self.lag_s)
+        } else {
+            return Err(config_error(
+                "lag_s",
+                format!("must be 0 (no lag) or a positive time in s, got {}", self.lag_s),
+            ));
+        };
+        let allocator = self.allocator.build(&layout)?;
+        let drive = ThrusterDrive::new(layout, allocator, lag)?;
+        let mut setpoints = self.setpoints.clone();
+        for (k, sp) in setpoints.iter().enumerate() {
+            if !(sp.time.is_finite() && sp.time >= 0.0) {
+                return Err(config_error(&format!("setpoints[{k}].time"), format!("must be ≥ 0 s, got {}", sp.time)));
+            }
+            finite_key(&format!("setpoints[{k}].setpoint"), &sp.setpoint)?;
+        }
+        setpoints.sort_by(|a, b| a.time.total_cmp(&b.time));
+        if let Some(f) = self.failure {
+            if f.thruster == 0 || f.thruster > drive.len() {
+                return Err(config_error(
+                    "failure.thruster",
+                    format!("must be 1 to {} (1-based), got {}", drive.len(), f.thruster),
+                ));
+            }
+            if !(f.time.is_finite() && f.time >= 0.0) {
+                return Err(config_error("failure.time", format!("must be ≥ 0 s, got {}", f.time)));
+            }
+        }
+        let reference = if self.reference {
+            let w = omegas("reference_periods_s", self.reference_periods_s)?;
+            check_zeta("reference_zeta", self.reference_zeta)?;
+            let start = [self.eta0[0], self.eta0[1], self.eta0[5]];
+            Some(ReferenceModel3::new(w, self.reference_zeta, self.h, start)?)
+        } else {
+            None
+        };
+        let mut x = SVector::<f64, 12>::zeros();
+        x.fixed_rows_mut::<6>(0).copy_from(&Vector6::from(self.eta0));
+        let setpoint = Vector3::from(self.setpoint);
+        Ok(ThrusterDp {
+            rig,
+            pid,
+            current_n: Vector3::from(self.current_n),
+            drive,
+            reference,
+            method: self.integrator,
+            setpoints,
+            next_setpoint: 0,
+            failure: self.failure,
+            setpoint,
+            eta_d: setpoint,
+            eta_d_dot: Vector3::zeros(),
+            x,
+            k: 0,
+            tau3: Vector3::zeros(),
+            tau6: Vector6::zeros(),
+        })
+    }
+}

@@ -1,0 +1,335 @@
+//! The DP loop through the thrusters: reference model, PID, allocation,
+//! thruster dynamics and the 6-DOF rig, and its typed samples.
+
+use super::DpError;
+use super::config::{Failure, SetpointChange, ThrusterConfig};
+use super::metrics::{DpMetrics, MetricsTally};
+use crate::{Runner, Sample, Sink};
+use keel_allocation::{Allocator, MAX_THRUSTERS, ThrusterDrive};
+use keel_control::dp::DpPid;
+use keel_control::reference::ReferenceModel3;
+use keel_math::integrate::{Method, try_step};
+use keel_models::rig::Rig;
+use nalgebra::{SVector, Vector3, Vector6};
+use std::borrow::Cow;
+
+/// The drive of the thruster loop: either allocator, chosen by the config.
+pub type Drive = ThrusterDrive<Box<dyn Allocator + Send>>;
+
+/// The DP loop through the thrusters: reference model, PID, allocation,
+/// thruster dynamics and the 6-DOF rig, one sample per [`step`](Self::step).
+#[derive(Debug)]
+pub struct ThrusterDp {
+    pub(super) rig: Rig,
+    pub(super) pid: DpPid,
+    pub(super) current_n: Vector3<f64>,
+    pub(super) drive: Drive,
+    pub(super) reference: Option<ReferenceModel3>,
+    pub(super) method: Method,
+    pub(super) setpoints: Vec<SetpointChange>,
+    pub(super) next_setpoint: usize,
+    pub(super) failure: Option<Failure>,
+    pub(super) setpoint: Vector3<f64>,
+    pub(super) eta_d: Vector3<f64>,
+    pub(super) eta_d_dot: Vector3<f64>,
+    pub(super) x: SVector<f64, 12>,
+    pub(super) k: u64,
+    pub(super) tau3: Vector3<f64>,
+    pub(super) tau6: Vector6<f64>,
+}
+
+impl ThrusterDp {
+    /// One sample at `t = k h`: apply due set-point changes and the failure,
+    /// advance the reference model, compute `τ₃` (PID on `η − η_d`, feed-forward
+    /// of `η̇_d` in the damping term), allocate, step the thrusters, and
+    /// advance the rig by `h` with the thrusters' `τ₆` held.
+    ///
+    /// # Errors
+    /// [`DpError::Model`] if the rig refuses the state, [`DpError::Allocation`]
+    /// from the drive (its allocator or a thruster).
+    pub fn step(&mut self) -> Result<(), DpError> {
+        let h = self.pid.h();
+        let t = self.k as f64 * h;
+        while let Some(sp) = self.setpoints.get(self.next_setpoint) {
+            if sp.time > t + 1e-9 * h {
+                break;
+            }
+            self.setpoint = Vector3::from(sp.setpoint);
+            self.next_setpoint += 1;
+        }
+        if let Some(f) = self.failure
+            && f.time <= t + 1e-9 * h
+        {
+            self.drive.fail(f.thruster - 1)?;
+            self.failure = None;
+        }
+        match &mut self.reference {
+            Some(rm) => {
+                let (p, v, _) = rm.update(&self.setpoint)?;
+                self.eta_d = p;
+                self.eta_d_dot = v;
+            }
+            None => self.eta_d = self.setpoint,
+        }
+        let eta3 = Vector3::new(self.x[0], self.x[1], self.x[5]);
+        let nu3 = Vector3::new(self.x[6], self.x[7], self.x[11]);
+        self.tau3 = self.pid.update(&eta3, &nu3, &self.eta_d, &self.eta_d_dot)?;
+        self.tau6 = self.drive.apply(&self.tau3, h)?;
+        let (rig, current, tau6) = (&self.rig, &self.current_n, &self.tau6);
+        self.x = try_step(self.method, |_, s| rig.state_derivative(s, tau6, current), t, &self.x, h)?;
+        self.k += 1;
+        Ok(())
+    }
+
+    /// Time at the end of the last step (s).
+    pub fn time(&self) -> f64 {
+        self.k as f64 * self.pid.h()
+    }
+
+    /// The 12-state `[η; ν]`.
+    pub fn state(&self) -> &SVector<f64, 12> {
+        &self.x
+    }
+
+    /// The set-point in force `[x, y, ψ]` (m, m, rad).
+    pub fn setpoint(&self) -> &Vector3<f64> {
+        &self.setpoint
+    }
+
+    /// The desired `η_d` the PID held in the last step (the reference model's
+    /// output, or the set-point without it).
+    pub fn eta_d(&self) -> &Vector3<f64> {
+        &self.eta_d
+    }
+
+    /// The last demanded `τ₃` (N, N, N·m).
+    pub fn tau3(&self) -> &Vector3<f64> {
+        &self.tau3
+    }
+
+    /// The last 6-DOF force of the thrusters (N, N·m).
+    pub fn tau6(&self) -> &Vector6<f64> {
+        &self.tau6
+    }
+
+    /// The thrusters.
+    pub fn drive(&self) -> &Drive {
+        &self.drive
+    }
+
+    /// The sample time (s).
+    pub fn h(&self) -> f64 {
+        self.pid.h()
+    }
+}
+
+crate::sample! {
+    /// The rig part of a [`ThrusterSample`]: pose, set-points, errors and
+    /// the demanded `τ₃` at the end of the step.
+    pub struct RigSample {
+        /// Time at the end of the step (s).
+        t: "s",
+        /// North position x (m).
+        x: "m",
+        /// East position y (m).
+        y: "m",
+        /// Heading ψ (rad, unwrapped).
+        psi: "rad",
+        /// Set-point in force, north (m).
+        x_sp: "m",
+        /// Set-point in force, east (m).
+        y_sp: "m",
+        /// Set-point in force, heading (rad).
+        psi_sp: "rad",
+        /// Desired pose the PID held (reference-model output), north (m).
+        x_d: "m",
+        /// Desired pose, east (m).
+        y_d: "m",
+        /// Desired pose, heading (rad).
+        psi_d: "rad",
+        /// Error `η − η_d`, north (m, NED).
+        e_x: "m",
+        /// Error `η − η_d`, east (m, NED).
+        e_y: "m",
+        /// Heading error `ψ − ψ_d`, wrapped (rad).
+        e_psi: "rad",
+        /// Roll φ (rad).
+        phi: "rad",
+        /// Pitch θ (rad).
+        theta: "rad",
+        /// Demanded surge force X (N).
+        tau_x ("X"): "N",
+        /// Demanded sway force Y (N).
+        tau_y ("Y"): "N",
+        /// Demanded yaw moment N (N·m).
+        tau_n ("N"): "N m",
+    }
+}
+
+/// One step of the loop through the thrusters: the rig part, then per
+/// thruster (1-based in the CSV: `f<i>`, `fc<i>`, `a<i>`) the actual thrust,
+/// the allocated force and the actual azimuth, then the largest thrust limit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThrusterSample {
+    /// Pose, set-points, errors and `τ₃`.
+    pub rig: RigSample,
+    /// Number of thrusters recorded (the layout's).
+    pub thrusters: usize,
+    /// Actual thrust `K|n|n` per thruster (N); entries past `thrusters` are 0.
+    pub thrust: [f64; MAX_THRUSTERS],
+    /// Allocated force magnitude `|F_i|` per thruster (N).
+    pub commanded: [f64; MAX_THRUSTERS],
+    /// Actual azimuth angle `α_i` per thruster (rad).
+    pub azimuth: [f64; MAX_THRUSTERS],
+    /// Largest thrust limit `max_i F_max,i` (N).
+    pub f_max: f64,
+}
+
+impl ThrusterSample {
+    /// The actual thrust of the recorded thrusters (N).
+    pub fn thrust(&self) -> &[f64] {
+        &self.thrust[..self.thrusters]
+    }
+
+    /// The allocated force magnitudes of the recorded thrusters (N).
+    pub fn commanded(&self) -> &[f64] {
+        &self.commanded[..self.thrusters]
+    }
+
+    /// The actual azimuths of the recorded thrusters (rad).
+    pub fn azimuth(&self) -> &[f64] {
+        &self.azimuth[..self.thrusters]
+    }
+}
+
+impl Sample for ThrusterSample {
+    /// The number of thrusters.
+    type Shape = usize;
+
+    fn columns(thrusters: usize) -> Vec<crate::Column> {
+        let n = thrusters.min(MAX_THRUSTERS);
+        let mut c = RigSample::columns(());
+        for (prefix, unit) in [("f", "N"), ("fc", "N"), ("a", "rad")] {
+            c.extend((1..=n).map(|i| crate::Column { name: Cow::Owned(format!("{prefix}{i}")), unit }));
+        }
+        c.push(crate::Column::new("f_max", "N"));
+        c
+    }
+
+    fn values(&self, out: &mut Vec<f64>) {
+        self.rig.values(out);
+        out.extend_from_slice(self.thrust());
+        out.extend_from_slice(self.commanded());
+        out.extend_from_slice(self.azimuth());
+        out.push(self.f_max);
+    }
+}
+
+/// What a run through the thrusters produced. Errors are `η − η_d`, i.e.
+/// relative to what the PID was asked to hold (the reference model's output).
+#[derive(Debug, Clone)]
+pub struct ThrusterRun {
+    /// Station-keeping metrics.
+    pub metrics: DpMetrics,
+    /// Largest actual `|F_i| / F_max,i` over the run and the thrusters.
+    pub peak_thrust_fraction: f64,
+    /// Largest allocated `|F_i| / F_max,i` (above 1 means the allocator asked
+    /// for more than a thruster can give).
+    pub peak_command_fraction: f64,
+    /// Usable thrust limit of each thruster (N).
+    pub f_max: Vec<f64>,
+    /// The final 12-state.
+    pub final_state: SVector<f64, 12>,
+}
+
+/// [`run_thrusters_into`] keeping every sample in memory.
+///
+/// # Errors
+/// As [`run_thrusters_into`].
+pub fn run_thrusters(
+    cfg: &ThrusterConfig,
+    progress: impl FnMut(u64, u64),
+) -> Result<(ThrusterRun, Vec<ThrusterSample>), DpError> {
+    let mut samples = Vec::new();
+    let run = run_thrusters_into(cfg, progress, &mut samples)?;
+    Ok((run, samples))
+}
+
+/// Builds and runs a [`ThrusterConfig`], handing each step's sample to
+/// `sink`; `progress(k, n)` is called every 100 steps. The metrics are
+/// accumulated on the way, so memory does not grow with the duration.
+///
+/// # Errors
+/// As [`ThrusterConfig::build`] and [`ThrusterDp::step`], or a failing sink.
+pub fn run_thrusters_into(
+    cfg: &ThrusterConfig,
+    mut progress: impl FnMut(u64, u64),
+    sink: &mut impl Sink<ThrusterSample>,
+) -> Result<ThrusterRun, DpError> {
+    let mut lp = cfg.build()?;
+    let runner = Runner::new(cfg.h, cfg.duration)?;
+    let n = lp.drive.len();
+    let f_max: Vec<f64> = lp.drive.layout().thrusters().iter().map(|t| t.max_thrust()).collect();
+    let f_max_all = f_max.iter().copied().fold(0.0, f64::max);
+    let mut tally = MetricsTally::default();
+    let (mut peak, mut peak_cmd) = (0.0_f64, 0.0_f64);
+    let total = runner.steps() as u64;
+    runner.try_run((), |k, _, _| -> Result<(), DpError> {
+        if k % 100 == 0 {
+            progress(k as u64, total);
+        }
+        lp.step()?;
+        let x = *lp.state();
+        let (sp, d, tau) = (*lp.setpoint(), *lp.eta_d(), *lp.tau3());
+        let e = keel_control::dp::error_ned(&Vector3::new(x[0], x[1], x[5]), &d);
+        let mut s = ThrusterSample {
+            rig: RigSample {
+                t: lp.time(),
+                x: x[0],
+                y: x[1],
+                psi: x[5],
+                x_sp: sp[0],
+                y_sp: sp[1],
+                psi_sp: sp[2],
+                x_d: d[0],
+                y_d: d[1],
+                psi_d: d[2],
+                e_x: e[0],
+                e_y: e[1],
+                e_psi: e[2],
+                phi: x[3],
+                theta: x[4],
+                tau_x: tau[0],
+                tau_y: tau[1],
+                tau_n: tau[2],
+            },
+            thrusters: n,
+            thrust: [0.0; MAX_THRUSTERS],
+            commanded: [0.0; MAX_THRUSTERS],
+            azimuth: [0.0; MAX_THRUSTERS],
+            f_max: f_max_all,
+        };
+        let thrusters = lp.drive.layout().thrusters();
+        for (i, &(nn, a)) in lp.drive.actual().iter().enumerate() {
+            let f = thrusters[i].thrust(nn);
+            peak = peak.max(f.abs() / f_max[i]);
+            s.thrust[i] = f;
+            s.azimuth[i] = a;
+        }
+        for (i, &fc) in lp.drive.commanded().iter().enumerate() {
+            peak_cmd = peak_cmd.max(fc / f_max[i]);
+            s.commanded[i] = fc;
+        }
+        sink.record(&s)?;
+        tally.add(&e, &x);
+        Ok(())
+    })?;
+    progress(total, total);
+    Ok(ThrusterRun {
+        metrics: tally.finish(),
+        peak_thrust_fraction: peak,
+        peak_command_fraction: peak_cmd,
+        f_max,
+        final_state: *lp.state(),
+    })
+}
