@@ -4,7 +4,7 @@
 //! and a set-point change.
 
 #![allow(clippy::unwrap_used)] // test helpers outside #[test] functions
-use keel_sim::dp::{AllocatorKind, Failure, SetpointChange, ThrusterConfig, ThrusterRun, ThrusterSample};
+use keel_sim::dp::{AllocatorKind, Failures, SetpointChange, ThrusterConfig, ThrusterRun, ThrusterSample};
 
 /// A run kept whole: the summary and every sample.
 fn run_thrusters(cfg: &ThrusterConfig, progress: impl FnMut(u64, u64)) -> Result<Run, keel_sim::dp::DpError> {
@@ -69,7 +69,7 @@ fn constrained_allocation_never_exceeds_the_limits() {
 
 #[test]
 fn holds_position_after_an_azimuth_fails() {
-    let c = ThrusterConfig { failure: Some(Failure { time: 1000.0, thruster: 1 }), ..cfg(1500.0) };
+    let c = ThrusterConfig { failure: Failures::one(1000.0, 1), ..cfg(1500.0) };
     let run = run_thrusters(&c, |_, _| {}).unwrap();
     let after = pos_err_after(&run, 1000.0);
     println!("failure: after {after:.4} m, heading max {:.4} deg", run.run.metrics.heading_error_max.to_degrees());

@@ -147,6 +147,13 @@ impl<A: Allocator> ThrusterDrive<A> {
         &self.commanded[..self.len()]
     }
 
+    /// The allocator's last `(n_i, α_i)` commands (rev/s, rad), before the
+    /// actuators' lag and rate limits: compare with [`actual`](Self::actual)
+    /// for commanded against achieved azimuths.
+    pub fn allocated(&self) -> &AzimuthCommands {
+        &self.out
+    }
+
     /// Whether each thruster is out of service.
     pub fn failed(&self) -> &[bool] {
         self.allocator.failed()

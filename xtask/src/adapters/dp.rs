@@ -7,7 +7,7 @@ use crate::error::Error;
 use crate::plot::{Figure, MarkerShape};
 use crate::progress::Progress;
 use crate::scenario::{FIGURE_SAMPLES, Recording, Scenario, ScenarioOutput};
-use keel_sim::dp::{DpError, Failure, SetpointChange, ThrusterConfig, ThrusterSample, run_thrusters_into};
+use keel_sim::dp::{DpError, Failures, SetpointChange, ThrusterConfig, ThrusterSample, run_thrusters_into};
 use keel_sim::{CsvSink, Decimated, SimError, Sink};
 use std::io::Write;
 
@@ -25,7 +25,7 @@ impl Dp {
     pub fn preset() -> ThrusterConfig {
         ThrusterConfig {
             setpoints: vec![SetpointChange { time: 600.0, setpoint: [10.0, -5.0, 15f64.to_radians()] }],
-            failure: Some(Failure { time: 1200.0, thruster: 1 }),
+            failure: Failures::one(1200.0, 1),
             duration: 1800.0,
             ..ThrusterConfig::default()
         }
@@ -124,7 +124,7 @@ impl Scenario for Dp {
         }
         let f_max = run.f_max.iter().copied().fold(0.0, f64::max);
         thrust = thrust.limit("limit F_max", f_max * 1e-3);
-        if let Some(f) = cfg.failure {
+        for f in &cfg.failure.0 {
             let label = format!("thruster {} failed", f.thruster);
             for fig in [&mut pos_err, &mut head_err, &mut thrust, &mut azimuth] {
                 *fig = fig.clone().shade(&label, f.time, end.max(f.time));

@@ -3,8 +3,10 @@
 
 use super::point::{DpLoop, ThrustPoint};
 use super::thrusters::ThrusterDp;
+use super::weather::{EnvironmentConfig, ObserverConfig, SensorConfig, Weather};
 use super::{DpError, config_error};
 use keel_allocation::{AllocationError, Allocator, Constrained, PseudoInverse, ThrusterDrive};
+use keel_capability::dynamic::Criteria;
 use keel_control::dp::{DpGains, DpPid};
 use keel_control::reference::ReferenceModel3;
 use keel_math::integrate::Method;
@@ -69,6 +71,46 @@ pub struct Failure {
     pub thruster: usize,
 }
 
+/// The thruster failures of a run (#21 item 12): in TOML either one table
+/// (`[failure]`, the original form) or an array of tables (`[[failure]]`,
+/// several failures at their own times). Applied in time order.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
+#[serde(transparent)]
+pub struct Failures(pub Vec<Failure>);
+
+impl<'de> serde::Deserialize<'de> for Failures {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(serde::Deserialize)]
+        #[serde(untagged)]
+        enum OneOrMany {
+            One(Failure),
+            Many(Vec<Failure>),
+        }
+        Ok(match OneOrMany::deserialize(d)? {
+            OneOrMany::One(f) => Failures(vec![f]),
+            OneOrMany::Many(v) => Failures(v),
+        })
+    }
+}
+
+impl Failures {
+    /// No failure.
+    pub fn none() -> Self {
+        Self(Vec::new())
+    }
+
+    /// One failure of thruster `thruster` (1-based) at `time` (s).
+    pub fn one(time: f64, thruster: usize) -> Self {
+        Self(vec![Failure { time, thruster }])
+    }
+
+    /// The configuration key of entry `k`: `failure` for the single form,
+    /// `failure[k]` in a list of several.
+    fn key(&self, k: usize) -> String {
+        if self.0.len() == 1 { "failure".into() } else { format!("failure[{k}]") }
+    }
+}
+
 /// The one DP configuration (TOML/serde), what `cargo xtask sim dp` parses:
 /// every key has a default, so an empty file is the default scenario: the
 /// printed rig (`exam2018`) with its four azimuths
@@ -106,8 +148,17 @@ pub struct ThrusterConfig {
     pub setpoint: [f64; 3],
     /// Set-point changes during the run.
     pub setpoints: Vec<SetpointChange>,
-    /// An optional thruster failure.
-    pub failure: Option<Failure>,
+    /// Thruster failures (`[failure]` or `[[failure]]`).
+    pub failure: Failures,
+    /// Wind, waves and current (DP in weather); see [`WeatherConfig`].
+    /// Absent with `observer` and `sensors` absent: the calm-water loop.
+    pub environment: Option<EnvironmentConfig>,
+    /// The wave-filtering observer between the sensors and the controller.
+    pub observer: Option<ObserverConfig>,
+    /// GNSS and gyrocompass, with their faults.
+    pub sensors: Option<SensorConfig>,
+    /// Footprint criteria the run summary judges station keeping by.
+    pub criteria: Criteria,
     /// Initial `η = [x, y, z, φ, θ, ψ]` (m, rad); the rig starts at rest.
     pub eta0: [f64; 6],
     /// Rig integrator (`euler` or `rk4`).
@@ -134,7 +185,11 @@ impl Default for ThrusterConfig {
             reference_zeta: [1.0; 3],
             setpoint: [0.0; 3],
             setpoints: Vec::new(),
-            failure: None,
+            failure: Failures::none(),
+            environment: None,
+            observer: None,
+            sensors: None,
+            criteria: Criteria::default(),
             eta0: [0.0; 6],
             integrator: Method::Rk4,
             h: 0.1,
@@ -210,6 +265,12 @@ impl ThrusterConfig {
         Ok(DpLoop::new(rig, pid, current, thrust, Vector3::from(self.setpoint), Vector6::from(self.eta0)))
     }
 
+    /// Whether this is the loop in weather: any of `[environment]`,
+    /// `[observer]`, `[sensors]` given.
+    pub fn is_weather(&self) -> bool {
+        self.environment.is_some() || self.observer.is_some() || self.sensors.is_some()
+    }
+
     /// The thruster layout the loop through the thrusters drives (the rig's
     /// four azimuths, `ThrusterLayout::exam2018`).
     pub fn layout(&self) -> ThrusterLayout {
@@ -246,17 +307,25 @@ impl ThrusterConfig {
             finite_key(&format!("setpoints[{k}].setpoint"), &sp.setpoint)?;
         }
         setpoints.sort_by(|a, b| a.time.total_cmp(&b.time));
-        if let Some(f) = self.failure {
+        let mut failures = self.failure.0.clone();
+        for (k, f) in failures.iter().enumerate() {
+            let key = self.failure.key(k);
             if f.thruster == 0 || f.thruster > drive.len() {
                 return Err(config_error(
-                    "failure.thruster",
+                    &format!("{key}.thruster"),
                     format!("must be 1 to {} (1-based), got {}", drive.len(), f.thruster),
                 ));
             }
             if !(f.time.is_finite() && f.time >= 0.0) {
-                return Err(config_error("failure.time", format!("must be ≥ 0 s, got {}", f.time)));
+                return Err(config_error(&format!("{key}.time"), format!("must be ≥ 0 s, got {}", f.time)));
             }
         }
+        failures.sort_by(|a, b| a.time.total_cmp(&b.time));
+        let criteria_ok = self.criteria.validate();
+        if let Err(e) = criteria_ok {
+            return Err(config_error(&format!("criteria.{}", e.input), e.to_string()));
+        }
+        let weather = if self.is_weather() { Some(Box::new(Weather::build(self, &rig)?)) } else { None };
         let reference = if self.reference {
             let w = omegas("reference_periods_s", self.reference_periods_s)?;
             check_zeta("reference_zeta", self.reference_zeta)?;
@@ -271,13 +340,15 @@ impl ThrusterConfig {
         Ok(ThrusterDp {
             rig,
             pid,
-            current_n: Vector3::from(self.current_n),
+            current_n: Weather::current_of(self).unwrap_or_else(|| Vector3::from(self.current_n)),
             drive,
             reference,
             method: self.integrator,
             setpoints,
             next_setpoint: 0,
-            failure: self.failure,
+            failures,
+            next_failure: 0,
+            weather,
             setpoint,
             eta_d: setpoint,
             eta_d_dot: Vector3::zeros(),

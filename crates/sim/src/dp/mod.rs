@@ -27,11 +27,16 @@ mod config;
 mod metrics;
 mod point;
 mod thrusters;
+mod weather;
 
-pub use config::{AllocatorKind, Failure, SetpointChange, ThrusterConfig};
+pub use config::{AllocatorKind, Failure, Failures, SetpointChange, ThrusterConfig};
 pub use metrics::DpMetrics;
 pub use point::{DpLoop, DpRun, PointSample, ThrustPoint, run};
 pub use thrusters::{Drive, RigSample, ThrusterDp, ThrusterRun, ThrusterSample, run_thrusters, run_thrusters_into};
+pub use weather::{
+    EnvLoads, EnvironmentConfig, ObserverConfig, ObserverKind, SeaState, SensorConfig, Weather, WeatherRun,
+    WeatherSample, WeatherState, run_weather_into,
+};
 
 use crate::SimError;
 use keel_allocation::AllocationError;
@@ -57,6 +62,12 @@ pub enum DpError {
     /// A thruster (actuator) refused a command or its configuration.
     #[error("thruster: {0}")]
     Thruster(#[from] ThrusterError),
+    /// The environment (sea state, wind, wave loads) refused an input.
+    #[error("environment: {0}")]
+    Environment(#[from] keel_environment::EnvironmentError),
+    /// An observer or sensor refused an input.
+    #[error("observer: {0}")]
+    Estimation(#[from] keel_estimation::EstimationError),
     /// A configuration value that cannot be used, naming its key.
     #[error("key `{key}`: {problem}")]
     Config {
@@ -130,10 +141,7 @@ mod tests {
         assert_eq!(key(ThrusterConfig { eta0: [0.0, 0.0, 0.0, 0.0, f64::NAN, 0.0], ..d.clone() }), "eta0[4]");
         assert_eq!(key(ThrusterConfig { duration: 0.01, ..d.clone() }), "duration");
         assert_eq!(key(ThrusterConfig { h: 0.0, ..d.clone() }), "h");
-        assert_eq!(
-            key(ThrusterConfig { failure: Some(Failure { time: 1.0, thruster: 0 }), ..d.clone() }),
-            "failure.thruster"
-        );
+        assert_eq!(key(ThrusterConfig { failure: Failures::one(1.0, 0), ..d.clone() }), "failure.thruster");
         assert_eq!(key(ThrusterConfig { lag_s: -1.0, ..d.clone() }), "lag_s");
         assert_eq!(key(ThrusterConfig { reference_periods_s: [1.0, 0.0, 1.0], ..d.clone() }), "reference_periods_s[1]");
         let sp = vec![SetpointChange { time: f64::NAN, setpoint: [0.0; 3] }];

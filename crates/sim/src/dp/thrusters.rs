@@ -4,6 +4,7 @@
 use super::DpError;
 use super::config::{Failure, SetpointChange, ThrusterConfig};
 use super::metrics::{DpMetrics, MetricsTally};
+use super::weather::Weather;
 use crate::{Runner, Sample, Sink};
 use keel_allocation::{Allocator, MAX_THRUSTERS, ThrusterDrive};
 use keel_control::dp::DpPid;
@@ -28,7 +29,9 @@ pub struct ThrusterDp {
     pub(super) method: Method,
     pub(super) setpoints: Vec<SetpointChange>,
     pub(super) next_setpoint: usize,
-    pub(super) failure: Option<Failure>,
+    pub(super) failures: Vec<Failure>,
+    pub(super) next_failure: usize,
+    pub(super) weather: Option<Box<Weather>>,
     pub(super) setpoint: Vector3<f64>,
     pub(super) eta_d: Vector3<f64>,
     pub(super) eta_d_dot: Vector3<f64>,
@@ -57,11 +60,12 @@ impl ThrusterDp {
             self.setpoint = Vector3::from(sp.setpoint);
             self.next_setpoint += 1;
         }
-        if let Some(f) = self.failure
-            && f.time <= t + 1e-9 * h
-        {
+        while let Some(f) = self.failures.get(self.next_failure) {
+            if f.time > t + 1e-9 * h {
+                break;
+            }
             self.drive.fail(f.thruster - 1)?;
-            self.failure = None;
+            self.next_failure += 1;
         }
         match &mut self.reference {
             Some(rm) => {
@@ -73,10 +77,25 @@ impl ThrusterDp {
         }
         let eta3 = Vector3::new(self.x[0], self.x[1], self.x[5]);
         let nu3 = Vector3::new(self.x[6], self.x[7], self.x[11]);
-        self.tau3 = self.pid.update(&eta3, &nu3, &self.eta_d, &self.eta_d_dot)?;
-        self.tau6 = self.drive.apply(&self.tau3, h)?;
-        let (rig, current, tau6) = (&self.rig, &self.current_n, &self.tau6);
-        self.x = try_step(self.method, |_, s| rig.state_derivative(s, tau6, current), t, &self.x, h)?;
+        match self.weather.as_deref_mut() {
+            None => {
+                self.tau3 = self.pid.update(&eta3, &nu3, &self.eta_d, &self.eta_d_dot)?;
+                self.tau6 = self.drive.apply(&self.tau3, h)?;
+                let (rig, current, tau6) = (&self.rig, &self.current_n, &self.tau6);
+                self.x = try_step(self.method, |_, s| rig.state_derivative(s, tau6, current), t, &self.x, h)?;
+            }
+            Some(w) => {
+                // Environment, sensors and the observer's estimate; the PID
+                // acts on what the DP system knows, not on the truth.
+                let (eta_c, nu_c) = w.sense(t, &self.x, &self.current_n)?;
+                self.tau3 = self.pid.update(&eta_c, &nu_c, &self.eta_d, &self.eta_d_dot)?;
+                w.observe(&self.tau3)?;
+                self.tau6 = self.drive.apply(&self.tau3, h)?;
+                let total = self.tau6 + w.loads().total6();
+                let (rig, current) = (&self.rig, &self.current_n);
+                self.x = try_step(self.method, |_, s| rig.state_derivative(s, &total, current), t, &self.x, h)?;
+            }
+        }
         self.k += 1;
         Ok(())
     }
@@ -115,6 +134,12 @@ impl ThrusterDp {
     /// The thrusters.
     pub fn drive(&self) -> &Drive {
         &self.drive
+    }
+
+    /// The weather part of the loop (environment, sensors, observer), `None`
+    /// for the calm-water loop.
+    pub fn weather(&self) -> Option<&Weather> {
+        self.weather.as_deref()
     }
 
     /// The sample time (s).
