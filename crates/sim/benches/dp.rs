@@ -1,11 +1,11 @@
 //! Hot paths of the DP loop: one full closed-loop step through the thrusters
-//! and one RK4 step of the 6-DOF rig.
+//! (calm and in weather) and one RK4 step of the 6-DOF rig.
 #![allow(clippy::unwrap_used, missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use keel_math::integrate::{Method, rk4_step};
 use keel_models::rig::Rig;
-use keel_sim::dp::{AllocatorKind, SetpointChange, ThrusterConfig};
+use keel_sim::dp::{AllocatorKind, EnvironmentConfig, ObserverConfig, SensorConfig, SetpointChange, ThrusterConfig};
 use nalgebra::{SVector, Vector3, Vector6};
 use std::hint::black_box;
 
@@ -52,6 +52,22 @@ fn dp_closed_loop_step_manoeuvre(c: &mut Criterion) {
     c.bench_function("dp_closed_loop_step_manoeuvre", |b| b.iter(|| black_box(&mut lp).step().unwrap()));
 }
 
+/// One full 10 Hz step of the DP loop in weather (issue #17): NPD gust
+/// (64 components) and relative wind load, 200-component JONSWAP waves (WF
+/// motions from the RAOs, first-order and Newman slow-drift sums, elevation),
+/// GNSS + gyrocompass with noise and the freeze monitor, passive observer,
+/// PID, constrained allocation, four thrusters, 6-DOF rig RK4.
+fn dp_weather_step(c: &mut Criterion) {
+    let cfg = ThrusterConfig {
+        environment: Some(EnvironmentConfig::default()),
+        observer: Some(ObserverConfig::default()),
+        sensors: Some(SensorConfig::default()),
+        ..ThrusterConfig::default()
+    };
+    let mut lp = cfg.build().unwrap();
+    c.bench_function("dp_weather_step", |b| b.iter(|| black_box(&mut lp).step().unwrap()));
+}
+
 fn rig_rk4_step(c: &mut Criterion) {
     let rig = Rig::builtin("exam2018").unwrap();
     let tau = Vector6::new(1e5, -2e5, 0.0, 2e6, 1e6, 3e6);
@@ -72,5 +88,5 @@ fn rig_rk4_step(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, dp_closed_loop_step, dp_closed_loop_step_manoeuvre, rig_rk4_step);
+criterion_group!(benches, dp_closed_loop_step, dp_closed_loop_step_manoeuvre, dp_weather_step, rig_rk4_step);
 criterion_main!(benches);

@@ -7,7 +7,10 @@ use crate::error::Error;
 use crate::plot::{Figure, MarkerShape};
 use crate::progress::Progress;
 use crate::scenario::{FIGURE_SAMPLES, Recording, Scenario, ScenarioOutput};
-use keel_sim::dp::{DpError, Failures, SetpointChange, ThrusterConfig, ThrusterSample, run_thrusters_into};
+use keel_sim::dp::{
+    DpError, DpMetrics, Failures, ObserverConfig, ObserverKind, SetpointChange, ThrusterConfig, ThrusterSample,
+    WeatherSample, run_thrusters_into, run_weather_into,
+};
 use keel_sim::{CsvSink, Decimated, SimError, Sink};
 use std::io::Write;
 
@@ -73,6 +76,9 @@ impl Scenario for Dp {
             Some(c) => c.parse()?,
             None => Self::preset(),
         };
+        if cfg.is_weather() {
+            return stream_weather(&cfg, config, progress, recording, csv);
+        }
         let csv = CsvSink::new::<ThrusterSample>(csv, cfg.layout().len(), recording.every)
             .map_err(|e| Error::run("dp", e))?;
         let figure = FigureSeries {
@@ -89,13 +95,7 @@ impl Scenario for Dp {
             },
             &mut sinks,
         )
-        .map_err(|e| match e {
-            DpError::Config { key, problem } => {
-                let file = config.cloned().unwrap_or_else(|| ConfigFile::from_text("defaults", ""));
-                Error::Config(file.invalid(&key, problem))
-            }
-            e => Error::run("dp", e),
-        })?;
+        .map_err(|e| dp_error(config, e))?;
         let s = sinks.1.kept.samples();
         let t = series(s, |s| s.rig.t);
 
@@ -131,12 +131,9 @@ impl Scenario for Dp {
             }
         }
         let m = run.metrics;
-        Ok(ScenarioOutput::default()
-            .figure(track)
-            .figure(pos_err)
-            .figure(head_err)
-            .figure(thrust)
-            .figure(azimuth)
+        let out =
+            ScenarioOutput::default().figure(track).figure(pos_err).figure(head_err).figure(thrust).figure(azimuth);
+        Ok(held_summary(out, &cfg, &m)
             .summary("position error RMS", m.position_error_rms, "m")
             .summary("position error max", m.position_error_max, "m")
             .summary("heading error RMS", m.heading_error_rms.to_degrees(), "deg")
@@ -146,6 +143,192 @@ impl Scenario for Dp {
             .summary("roll max", m.roll_max.to_degrees(), "deg")
             .summary("pitch max", m.pitch_max.to_degrees(), "deg"))
     }
+}
+
+/// A config error names its key in the file (or the defaults).
+fn dp_error(config: Option<&ConfigFile>, e: DpError) -> Error {
+    match e {
+        DpError::Config { key, problem } => {
+            let file = config.cloned().unwrap_or_else(|| ConfigFile::from_text("defaults", ""));
+            Error::Config(file.invalid(&key, problem))
+        }
+        e => Error::run("dp", e),
+    }
+}
+
+/// The summary says first whether station was kept: the largest position
+/// and heading errors against the footprint criteria (`[criteria]`, default
+/// 5 m and 3°, keel_capability::dynamic::Criteria), issue #21 item 12.
+fn held_summary(out: ScenarioOutput, cfg: &ThrusterConfig, m: &DpMetrics) -> ScenarioOutput {
+    let c = cfg.criteria;
+    let mut out = out;
+    if m.position_error_max > c.radius_m {
+        out = out.summary(
+            &format!("POSITION NOT HELD: error max above the {} m radius", c.radius_m),
+            m.position_error_max,
+            "m",
+        );
+    }
+    if m.heading_error_max.to_degrees() > c.heading_deg {
+        out = out.summary(
+            &format!("HEADING NOT HELD: error max above the {}° band", c.heading_deg),
+            m.heading_error_max.to_degrees(),
+            "deg",
+        );
+    }
+    let held = m.position_error_max <= c.radius_m && m.heading_error_max.to_degrees() <= c.heading_deg;
+    out.summary("station kept within criteria (1 yes, 0 no)", f64::from(u8::from(held)), "-")
+}
+
+/// The unwrapped-azimuth figure series of the weather loop (as [`FigureSeries`]).
+struct WeatherFigures {
+    kept: Decimated<WeatherSample>,
+    last: Option<WeatherSample>,
+    unwrapped: [f64; keel_allocation::MAX_THRUSTERS],
+    unwrapped_cmd: [f64; keel_allocation::MAX_THRUSTERS],
+}
+
+impl WeatherFigures {
+    fn new() -> Self {
+        let z = [0.0; keel_allocation::MAX_THRUSTERS];
+        Self { kept: Decimated::new(FIGURE_SAMPLES), last: None, unwrapped: z, unwrapped_cmd: z }
+    }
+}
+
+impl Sink<WeatherSample> for WeatherFigures {
+    fn record(&mut self, s: &WeatherSample) -> Result<(), SimError> {
+        for i in 0..s.base.thrusters {
+            let (a, c) = (s.base.azimuth[i], s.azimuth_commanded[i]);
+            (self.unwrapped[i], self.unwrapped_cmd[i]) = match &self.last {
+                Some(p) => (
+                    self.unwrapped[i] + keel_math::ssa(a - p.base.azimuth[i]),
+                    self.unwrapped_cmd[i] + keel_math::ssa(c - p.azimuth_commanded[i]),
+                ),
+                None => (a, c),
+            };
+        }
+        self.last = Some(*s);
+        let mut u = *s;
+        u.base.azimuth = self.unwrapped;
+        u.azimuth_commanded = self.unwrapped_cmd;
+        self.kept.record(&u)
+    }
+}
+
+/// `sim dp` in weather: the loop with its observer, then (unless the
+/// observer is already `none`) the same run with the raw measurements fed to
+/// the PID, for the thrust-modulation comparison.
+fn stream_weather(
+    cfg: &ThrusterConfig,
+    config: Option<&ConfigFile>,
+    progress: &Progress,
+    recording: Recording,
+    csv: &mut dyn Write,
+) -> Result<ScenarioOutput, Error> {
+    let csv =
+        CsvSink::new::<WeatherSample>(csv, cfg.layout().len(), recording.every).map_err(|e| Error::run("dp", e))?;
+    let mut sinks = (csv, WeatherFigures::new());
+    let kind = cfg.observer.unwrap_or_default().kind;
+    let raw_too = kind != ObserverKind::None;
+    let report = |k: u64, n: u64| {
+        let n2 = if raw_too { 2 * n } else { n };
+        progress.set_length(n2);
+        progress.set_position(k);
+    };
+    let run = run_weather_into(cfg, report, &mut sinks).map_err(|e| dp_error(config, e))?;
+    let mut raw = WeatherFigures::new();
+    if raw_too {
+        let raw_cfg = ThrusterConfig {
+            observer: Some(ObserverConfig { kind: ObserverKind::None, ..cfg.observer.unwrap_or_default() }),
+            ..cfg.clone()
+        };
+        let steps = (cfg.duration / cfg.h).round() as u64;
+        run_weather_into(
+            &raw_cfg,
+            |k, n| {
+                progress.set_length(2 * n);
+                progress.set_position(steps + k);
+            },
+            &mut raw,
+        )
+        .map_err(|e| dp_error(config, e))?;
+    }
+    let s = sinks.1.kept.samples();
+    let t = series(s, |s| s.base.rig.t);
+    let r = cfg.criteria.radius_m;
+    let circle: Vec<(f64, f64)> = (0..=120)
+        .map(|k| {
+            let a = std::f64::consts::TAU * f64::from(k) / 120.0;
+            (cfg.setpoint[1] + r * a.sin(), cfg.setpoint[0] + r * a.cos())
+        })
+        .collect();
+    let footprint = Figure::track("footprint", "Position footprint (true LF position)", "East y [m]", "North x [m]")
+        .line("rig LF position", series(s, |s| s.base.rig.y), series(s, |s| s.base.rig.x))
+        .line(&format!("{r} m radius"), circle.iter().map(|c| c.0).collect(), circle.iter().map(|c| c.1).collect())
+        .mark("set-point", cfg.setpoint[1], cfg.setpoint[0], MarkerShape::Cross);
+    let estimate = Figure::time("estimate_lf", "LF estimate η̂ against the true LF pose", "time [s]", "position [m]")
+        .line("north x (true)", t.clone(), series(s, |s| s.base.rig.x))
+        .line("north x̂", t.clone(), series(s, |s| s.weather.eta_hat_x))
+        .line("east y (true)", t.clone(), series(s, |s| s.base.rig.y))
+        .line("east ŷ", t.clone(), series(s, |s| s.weather.eta_hat_y));
+    let wf = Figure::time("estimate_wf", "WF motion η_w against its estimate", "time [s]", "WF motion [m]")
+        .line("north η_w (true)", t.clone(), series(s, |s| s.weather.wf_x))
+        .line("north η̂_w", t.clone(), series(s, |s| s.weather.wf_hat_x))
+        .line("east η_w (true)", t.clone(), series(s, |s| s.weather.wf_y))
+        .line("east η̂_w", t.clone(), series(s, |s| s.weather.wf_hat_y));
+    let mut thrust = Figure::time(
+        "thrust_filtering",
+        "Demanded surge and sway force, with and without wave filtering",
+        "time [s]",
+        "force [kN]",
+    )
+    .line(&format!("X ({kind:?} observer)"), t.clone(), series(s, |s| s.base.rig.tau_x * 1e-3))
+    .line(&format!("Y ({kind:?} observer)"), t.clone(), series(s, |s| s.base.rig.tau_y * 1e-3));
+    if raw_too {
+        let rs = raw.kept.samples();
+        let tr = series(rs, |s| s.base.rig.t);
+        thrust = thrust.line("X (raw measurements)", tr.clone(), series(rs, |s| s.base.rig.tau_x * 1e-3)).line(
+            "Y (raw measurements)",
+            tr,
+            series(rs, |s| s.base.rig.tau_y * 1e-3),
+        );
+    }
+    let mut azimuth =
+        Figure::time("azimuth_cmd", "Azimuth angles: commanded α_c against achieved α", "time [s]", "azimuth [deg]");
+    for i in 0..run.run.f_max.len() {
+        azimuth = azimuth
+            .line(&format!("α_c{} commanded", i + 1), t.clone(), series(s, |s| s.azimuth_commanded[i].to_degrees()))
+            .line(&format!("α{} achieved", i + 1), t.clone(), series(s, |s| s.base.azimuth[i].to_degrees()));
+    }
+    let loads =
+        Figure::time("environment_loads", "Environmental loads, surge and sway (body)", "time [s]", "force [kN]")
+            .line("wind X", t.clone(), series(s, |s| s.weather.wind_x * 1e-3))
+            .line("wind Y", t.clone(), series(s, |s| s.weather.wind_y * 1e-3))
+            .line("wave drift X", t.clone(), series(s, |s| s.weather.wave_x * 1e-3))
+            .line("wave drift Y", t.clone(), series(s, |s| s.weather.wave_y * 1e-3))
+            .line("current X", t.clone(), series(s, |s| s.weather.current_x * 1e-3))
+            .line("current Y", t.clone(), series(s, |s| s.weather.current_y * 1e-3));
+    let elevation = Figure::time("wave_elevation", "Wave elevation at the origin", "time [s]", "ζ [m]").line(
+        "ζ",
+        t.clone(),
+        series(s, |s| s.weather.zeta),
+    );
+    let m = run.run.metrics;
+    let out = ScenarioOutput::default()
+        .figure(footprint)
+        .figure(estimate)
+        .figure(wf)
+        .figure(thrust)
+        .figure(azimuth)
+        .figure(loads)
+        .figure(elevation);
+    Ok(held_summary(out, cfg, &m)
+        .summary("position error RMS (true LF)", m.position_error_rms, "m")
+        .summary("position error max", m.position_error_max, "m")
+        .summary("heading error max", m.heading_error_max.to_degrees(), "deg")
+        .summary("LF position estimate error RMS", run.estimate_error_rms, "m")
+        .summary("LF heading estimate error RMS", run.heading_estimate_error_rms.to_degrees(), "deg")
+        .summary("peak thrust use (actual / F_max)", run.run.peak_thrust_fraction, "-"))
 }
 
 #[cfg(test)]
@@ -170,6 +353,33 @@ mod tests {
         let csv = String::from_utf8(out.recordings[0].1.clone()).unwrap();
         assert_eq!(csv.lines().count(), 101);
         assert!(csv.lines().next().unwrap().ends_with("a4 [rad],f_max [N]"));
+    }
+
+    /// The weather path: seven figures (footprint, LF and WF estimates, thrust
+    /// with and without filtering, commanded vs achieved azimuths, loads,
+    /// elevation), the weather CSV columns, and a summary that says whether
+    /// station was kept; three of four thrusters lost is reported as not
+    /// held (#21 item 12), while an intact run in calm water is held.
+    #[test]
+    fn weather_run_has_its_figures_and_says_when_station_is_lost() {
+        let text = "duration = 60.0\n[environment]\nwind_speed = 0.0\nsea_state = \"calm\"\ncurrent_speed = 0.0\n\
+                    [observer]\nkind = \"passive\"\n";
+        let out = Dp.run(Some(&ConfigFile::from_text("w.toml", text)), &Progress::hidden()).unwrap();
+        assert_eq!(out.figures.len(), 7);
+        let csv = String::from_utf8(out.recordings[0].1.clone()).unwrap();
+        let header = csv.lines().next().unwrap();
+        assert!(header.contains("ac1 [rad]") && header.ends_with("zeta [m],wind_speed [m/s]"), "{header}");
+        let held = |o: &ScenarioOutput| o.summary.iter().find(|s| s.name.starts_with("station kept")).unwrap().value;
+        assert_eq!(held(&out), 1.0);
+        let lost = ConfigFile::from_text(
+            "lost.toml",
+            "duration = 300.0\nsetpoints = [{ time = 10.0, setpoint = [0.0, 0.0, 1.0] }]\n\
+             [[failure]]\ntime = 1.0\nthruster = 1\n[[failure]]\ntime = 2.0\nthruster = 2\n\
+             [[failure]]\ntime = 3.0\nthruster = 3\n",
+        );
+        let out = Dp.run(Some(&lost), &Progress::hidden()).unwrap();
+        assert_eq!(held(&out), 0.0);
+        assert!(out.summary.iter().any(|s| s.name.starts_with("HEADING NOT HELD")), "{:?}", out.summary);
     }
 
     /// Unwrapping before thinning: an azimuth turning steadily through ±π

@@ -27,12 +27,14 @@ mod config;
 mod metrics;
 mod point;
 mod thrusters;
+mod trial;
 mod weather;
 
 pub use config::{AllocatorKind, Failure, Failures, SetpointChange, ThrusterConfig};
 pub use metrics::DpMetrics;
 pub use point::{DpLoop, DpRun, PointSample, ThrustPoint, run};
 pub use thrusters::{Drive, RigSample, ThrusterDp, ThrusterRun, ThrusterSample, run_thrusters, run_thrusters_into};
+pub use trial::WeatherTrial;
 pub use weather::{
     EnvLoads, EnvironmentConfig, ObserverConfig, ObserverKind, SeaState, SensorConfig, Weather, WeatherRun,
     WeatherSample, WeatherState, run_weather_into,

@@ -1,0 +1,133 @@
+//! The DP loop in weather as a time-domain capability trial
+//! ([`keel_capability::dynamic::Trial`], DNV-ST-0111 Level 3): one run per
+//! [`TrialSpec`] — the case's thrusters lost (from the start or at
+//! `failure_at_s`), wind, waves and current co-linear from the spec's
+//! direction relative to the heading held, the spec's seed for gusts, waves
+//! and sensor noise — reporting its [`Excursion`].
+//!
+//! The excursion is measured on the true LF pose against the set-point after
+//! a start-up time `settle_s`, while the integral action and the observer's
+//! bias take up the mean load (ST-0111 Level 3 leaves the build-up out of the
+//! assessment); a failure transient is always inside the measured part. The
+//! wave spectrum is JONSWAP with γ = 3.3 and `T_p = T_z / 0.7775`
+//! (keel_capability::vessel::TZ_OVER_TP, DNV-RP-C205 §3.5.5), the same
+//! shape the quasi-static drift uses.
+
+use super::DpError;
+use super::config::{Failure, Failures, ThrusterConfig};
+use super::weather::EnvironmentConfig;
+use crate::Runner;
+use keel_capability::dynamic::{Excursion, Trial, TrialSpec};
+use keel_capability::vessel::{DRIFT_GAMMA, TZ_OVER_TP};
+use keel_math::ssa;
+
+/// A time-domain capability trial on the DP loop in weather.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WeatherTrial {
+    /// The loop: rig, controller, allocator, observer, sensors, set-point
+    /// (its heading is the heading held); its `environment` table gives the
+    /// switches (`gusts`, `waves`, `wave_components`), the spec the levels.
+    pub base: ThrusterConfig,
+    /// Length of one run (s), start-up included.
+    pub duration_s: f64,
+    /// Start-up time left out of the excursion (s).
+    pub settle_s: f64,
+    /// A run whose LF position leaves this radius (m) is stopped as diverged.
+    pub diverged_radius_m: f64,
+}
+
+impl WeatherTrial {
+    /// A trial of `base` for `duration_s` with a 300 s start-up, stopping a run
+    /// 100 m off as diverged.
+    pub fn new(base: ThrusterConfig, duration_s: f64) -> Self {
+        Self { base, duration_s, settle_s: 300.0, diverged_radius_m: 100.0 }
+    }
+
+    /// The configuration of one run: the base with the spec's environment
+    /// (co-linear from `direction_deg` off the held heading), seeds,
+    /// failures and duration.
+    pub fn config(&self, spec: &TrialSpec<'_>) -> ThrusterConfig {
+        let mut cfg = self.base.clone();
+        let env0 = cfg.environment.clone().unwrap_or_default();
+        let from = spec.direction_deg + cfg.setpoint[2].to_degrees();
+        let lvl = spec.level;
+        let waves = env0.waves && lvl.hs > 0.0 && lvl.tz > 0.0;
+        cfg.environment = Some(EnvironmentConfig {
+            wind_speed: lvl.wind.max(0.0),
+            wind_direction_deg: from,
+            gusts: env0.gusts,
+            waves,
+            hs: if waves { lvl.hs } else { env0.hs },
+            tp: if waves { lvl.tz / TZ_OVER_TP } else { env0.tp },
+            gamma: DRIFT_GAMMA,
+            wave_direction_deg: from,
+            current_speed: Some(lvl.current.max(0.0)),
+            current_direction_deg: from,
+            seed: spec.seed,
+            ..env0
+        });
+        if let Some(s) = cfg.sensors.as_mut() {
+            s.seed = spec.seed.wrapping_add(0x9e37_79b9);
+        }
+        let t_f = spec.failure_at_s.unwrap_or(0.0);
+        let mut failures = cfg.failure.0.clone();
+        failures.extend(spec.case.failed().iter().map(|&i| Failure { time: t_f, thruster: i + 1 }));
+        cfg.failure = Failures(failures);
+        cfg.duration = self.duration_s;
+        cfg
+    }
+}
+
+impl Trial for WeatherTrial {
+    type Error = DpError;
+
+    fn run(&self, spec: &TrialSpec<'_>) -> Result<Excursion, DpError> {
+        let cfg = self.config(spec);
+        let mut lp = cfg.build()?;
+        let runner = Runner::new(cfg.h, cfg.duration)?;
+        let sp = cfg.setpoint;
+        let f_max: Vec<f64> = lp.drive().layout().thrusters().iter().map(|t| t.max_thrust()).collect();
+        let mut saturated = vec![false; f_max.len()];
+        let (mut radius, mut heading, mut diverged) = (0.0_f64, 0.0_f64, false);
+        let r_div = self.diverged_radius_m;
+        let settle = self.settle_s.min(spec.failure_at_s.unwrap_or(f64::INFINITY));
+        let out = runner.try_run((), |_, _, _| -> Result<(), DpError> {
+            if diverged {
+                return Ok(());
+            }
+            if let Err(e) = lp.step() {
+                return match e {
+                    DpError::Model(_) => {
+                        diverged = true;
+                        Ok(())
+                    }
+                    e => Err(e),
+                };
+            }
+            let x = lp.state();
+            let r = (x[0] - sp[0]).hypot(x[1] - sp[1]);
+            if r.is_nan() || r > r_div {
+                diverged = true;
+                return Ok(());
+            }
+            if lp.time() > settle {
+                radius = radius.max(r);
+                heading = heading.max(ssa(x[5] - sp[2]).abs());
+                let thr = lp.drive().layout().thrusters();
+                for (i, &(n, _)) in lp.drive().actual().iter().enumerate() {
+                    if thr[i].thrust(n).abs() >= 0.99 * f_max[i] {
+                        saturated[i] = true;
+                    }
+                }
+            }
+            Ok(())
+        });
+        out?;
+        Ok(Excursion {
+            max_radius_m: radius,
+            max_heading_deg: heading.to_degrees(),
+            saturated: saturated.iter().enumerate().filter(|(_, s)| **s).map(|(i, _)| i + 1).collect(),
+            diverged,
+        })
+    }
+}
