@@ -10,16 +10,26 @@
 //! are written into a temporary directory beside `--out` and renamed into
 //! place only when all are written. `--shard K/N` writes only
 //! `part-K-of-N.json`; `--merge PART...` turns parts into the outputs above.
+//!
+//! `--level dynamic` (ST-0111 Level 3) bisects the intact limit per direction
+//! on keel-sim's DP loop in weather (`WeatherTrial`: gusts, waves, current,
+//! passive observer, PID, constrained allocation, thrusters), with the
+//! `[dynamic]` table's duration (3 h default), seeds, criteria and tolerance;
+//! it prints its elapsed time and writes the same JSON/CSV, the rose
+//! overlaid with the quasi-static intact limit.
 
 use crate::config::{ConfigError, ConfigFile, parse_or_default};
 use crate::error::Error;
 use crate::plot::Figure;
+use crate::progress::Progress;
+use keel_capability::dynamic::{Criteria, DynamicAnalysis};
 use keel_capability::shard::{self, Part, Shard};
 use keel_capability::vessel::RigLoads;
 use keel_capability::{
     Capability, CaseResult, CurveRow, EnvironmentCurve, EnvironmentLevel, FailureCase, Margins, envelope,
 };
 use keel_models::thruster::ThrusterLayout;
+use keel_sim::dp::{EnvironmentConfig, ObserverConfig, SensorConfig, ThrusterConfig, WeatherTrial};
 use nalgebra::Vector3;
 use serde::Deserialize;
 use std::fmt::Write as _;
@@ -55,6 +65,46 @@ pub struct CapabilityConfig {
     pub external: [f64; 3],
     /// Wind speed (m/s) of the thrust-utilisation rose.
     pub utilisation_wind: f64,
+    /// `--level dynamic`: the time-domain runs.
+    pub dynamic: DynamicConfig,
+}
+
+/// `[dynamic]`: the time-domain (ST-0111 Level 3) search, intact case, on
+/// keel-sim's DP loop in weather ([`WeatherTrial`]).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct DynamicConfig {
+    /// Length of one run (s), the 300 s start-up included; 3 h by default.
+    pub duration_s: f64,
+    /// Seeds per level (a level holds when every seed's run does).
+    pub seeds: Vec<u64>,
+    /// Footprint criteria (default 5 m, 3°).
+    pub criteria: Criteria,
+    /// Bisection tolerance on the wind speed (m/s).
+    pub wind_tolerance: f64,
+    /// NPD gusts on.
+    pub gusts: bool,
+    /// Waves (WF motion, slow drift) on; off keeps the mean drift.
+    pub waves: bool,
+    /// Wave components of each realization.
+    pub wave_components: usize,
+    /// A failure transient: the case's thrusters lost at this time (s).
+    pub failure_at_s: Option<f64>,
+}
+
+impl Default for DynamicConfig {
+    fn default() -> Self {
+        Self {
+            duration_s: 10_800.0,
+            seeds: vec![1],
+            criteria: Criteria::default(),
+            wind_tolerance: 0.5,
+            gusts: true,
+            waves: true,
+            wave_components: 100,
+            failure_at_s: None,
+        }
+    }
 }
 
 impl Default for CapabilityConfig {
@@ -67,6 +117,7 @@ impl Default for CapabilityConfig {
             curve: Vec::new(),
             external: [0.0; 3],
             utilisation_wind: 15.0,
+            dynamic: DynamicConfig::default(),
         }
     }
 }
@@ -96,6 +147,7 @@ struct Job {
     cases: Vec<FailureCase>,
     directions: Vec<f64>,
     utilisation_wind: f64,
+    dynamic: DynamicConfig,
 }
 
 fn config_key(cfg: Option<&ConfigFile>, key: &str, problem: String) -> Error {
@@ -144,11 +196,14 @@ fn build(req: &Request) -> Result<Job, Error> {
         .map_err(|e| Error::run("capability", e))?;
     let analysis = Capability::new(&layout, &[1.0; 4], &cfg.margins, loads, curve)
         .map_err(|e| config_key(file.as_ref(), "margins", e.to_string()))?;
-    Ok(Job { analysis, cases, directions, utilisation_wind: cfg.utilisation_wind })
+    Ok(Job { analysis, cases, directions, utilisation_wind: cfg.utilisation_wind, dynamic: cfg.dynamic.clone() })
 }
 
 /// Runs the command; returns what to print on stdout.
 pub fn run(req: &Request) -> Result<String, Error> {
+    if req.level == "dynamic" {
+        return run_dynamic(req);
+    }
     if req.level != "static" {
         return Err(Error::Run {
             scenario: "capability".into(),
@@ -221,6 +276,75 @@ pub fn run(req: &Request) -> Result<String, Error> {
     Ok(summary(&cases, &out, start.elapsed().as_secs_f64()))
 }
 
+/// `--level dynamic`: the intact time-domain rose by bisection over
+/// [`WeatherTrial`] runs (both cores, rayon), with a progress bar; outputs as
+/// the static level's, the rose overlaid with the quasi-static intact limit.
+fn run_dynamic(req: &Request) -> Result<String, Error> {
+    if req.shard.is_some() || !req.merge.is_empty() {
+        return Err(Error::Run {
+            scenario: "capability".into(),
+            message: "--shard and --merge are for --level static".into(),
+        });
+    }
+    let start = Instant::now();
+    let job = build(req)?;
+    let out = req.out.clone().unwrap_or_else(|| PathBuf::from("out/capability"));
+    ensure_writable(&out)?;
+    let d = &job.dynamic;
+    let run_err = |e: String| Error::Run { scenario: "capability".into(), message: e };
+    let mut analysis = DynamicAnalysis::new(job.analysis.curve().clone(), d.criteria, &d.seeds, d.wind_tolerance)
+        .map_err(|e| run_err(format!("[dynamic]: {e}")))?;
+    if let Some(t) = d.failure_at_s {
+        analysis = analysis.with_failure_at(t).map_err(|e| run_err(format!("[dynamic] failure_at_s: {e}")))?;
+    }
+    let base = ThrusterConfig {
+        environment: Some(EnvironmentConfig {
+            gusts: d.gusts,
+            waves: d.waves,
+            wave_components: d.wave_components,
+            ..EnvironmentConfig::default()
+        }),
+        observer: Some(ObserverConfig::default()),
+        sensors: Some(SensorConfig::default()),
+        criteria: d.criteria,
+        ..ThrusterConfig::default()
+    };
+    let trial = WeatherTrial::new(base, d.duration_s).map_err(|e| Error::run("capability", e))?;
+    let total = (analysis.runs_per_direction() * job.directions.len()) as u64;
+    let progress = Progress::new("capability (time domain)", total);
+    let intact = FailureCase::intact();
+    let (mut result, _) = analysis
+        .rose(&trial, &intact, &job.directions, &|n| progress.set_position(n as u64))
+        .map_err(|e| Error::run("capability", e))?;
+    progress.finish();
+    result.case = "intact (time domain)".into();
+    let mut stat_alloc = job.analysis.allocator(&intact).map_err(|e| Error::run("capability", e))?;
+    let stat = CaseResult {
+        case: "intact (quasi-static)".into(),
+        directions: job
+            .directions
+            .iter()
+            .map(|&dir| job.analysis.limit(&mut stat_alloc, dir))
+            .collect::<Result<_, _>>()
+            .map_err(|e| Error::run("capability", e))?,
+    };
+    let cases = vec![result];
+    let json = to_json_level(&cases, "dynamic");
+    let csv = to_csv(&cases);
+    let overlay = [cases[0].clone(), stat];
+    write_dir_atomically(
+        &out,
+        &[("capability.json", (json.clone() + "\n").into_bytes()), ("capability.csv", csv.into_bytes())],
+        &[rose_figure(&overlay)],
+    )?;
+    if req.json {
+        return Ok(json + "\n");
+    }
+    let secs = start.elapsed().as_secs_f64();
+    Ok(format!("time-domain capability: {total} runs of {} s in {secs:.1} s\n", d.duration_s)
+        + &summary(&overlay, &out, secs))
+}
+
 /// Thrust utilisation per thruster against direction at `utilisation_wind`, intact.
 fn utilisation_rose(job: &Job) -> Result<Figure, Error> {
     let level: EnvironmentLevel = job.analysis.curve().at(job.utilisation_wind);
@@ -289,8 +413,13 @@ fn rose_figure(cases: &[CaseResult]) -> Figure {
     fig
 }
 
-/// The `--json` object of the interface.
+/// The `--json` object of the interface (`"level": "static"`).
 pub fn to_json(cases: &[CaseResult]) -> String {
+    to_json_level(cases, "static")
+}
+
+/// The `--json` object with its `level`.
+pub fn to_json_level(cases: &[CaseResult], level: &str) -> String {
     let cases: Vec<serde_json::Value> = cases
         .iter()
         .map(|c| {
@@ -309,7 +438,7 @@ pub fn to_json(cases: &[CaseResult]) -> String {
             serde_json::json!({"case": c.case, "directions": dirs})
         })
         .collect();
-    serde_json::json!({"level": "static", "cases": cases}).to_string()
+    serde_json::json!({"level": level, "cases": cases}).to_string()
 }
 
 /// One row per case and direction; `limiting` as thruster numbers joined by `;`.

@@ -11,14 +11,18 @@
 //! assessment); a failure transient is always inside the measured part. The
 //! wave spectrum is JONSWAP with γ = 3.3 and `T_p = T_z / 0.7775`
 //! (keel_capability::vessel::TZ_OVER_TP, DNV-RP-C205 §3.5.5), the same
-//! shape the quasi-static drift uses.
+//! shape the quasi-static drift uses. With the waves switched off
+//! (`environment.waves = false`) the sea's *mean* drift is still applied, as
+//! a constant load from keel-capability's [`RigLoads`] table, so that a run
+//! with gusts and waves off meets exactly the quasi-static loads.
 
 use super::DpError;
 use super::config::{Failure, Failures, ThrusterConfig};
 use super::weather::EnvironmentConfig;
 use crate::Runner;
+use keel_capability::CapabilityError;
 use keel_capability::dynamic::{Excursion, Trial, TrialSpec};
-use keel_capability::vessel::{DRIFT_GAMMA, TZ_OVER_TP};
+use keel_capability::vessel::{DRIFT_GAMMA, RigLoads, TZ_OVER_TP, exam_rig_loads};
 use keel_math::ssa;
 
 /// A time-domain capability trial on the DP loop in weather.
@@ -34,13 +38,18 @@ pub struct WeatherTrial {
     pub settle_s: f64,
     /// A run whose LF position leaves this radius (m) is stopped as diverged.
     pub diverged_radius_m: f64,
+    mean_loads: RigLoads,
 }
 
 impl WeatherTrial {
     /// A trial of `base` for `duration_s` with a 300 s start-up, stopping a run
     /// 100 m off as diverged.
-    pub fn new(base: ThrusterConfig, duration_s: f64) -> Self {
-        Self { base, duration_s, settle_s: 300.0, diverged_radius_m: 100.0 }
+    ///
+    /// # Errors
+    /// The embedded drift data's own errors (none in practice).
+    pub fn new(base: ThrusterConfig, duration_s: f64) -> Result<Self, CapabilityError> {
+        let mean_loads = exam_rig_loads(nalgebra::Vector3::zeros())?;
+        Ok(Self { base, duration_s, settle_s: 300.0, diverged_radius_m: 100.0, mean_loads })
     }
 
     /// The configuration of one run: the base with the spec's environment
@@ -64,6 +73,12 @@ impl WeatherTrial {
             current_speed: Some(lvl.current.max(0.0)),
             current_direction_deg: from,
             seed: spec.seed,
+            extra_load: if !env0.waves && lvl.hs > 0.0 {
+                let d = self.mean_loads.drift_per_hs2(lvl.tz, spec.direction_deg.to_radians()) * lvl.hs * lvl.hs;
+                [d[0], d[1], d[2]]
+            } else {
+                [0.0; 3]
+            },
             ..env0
         });
         if let Some(s) = cfg.sensors.as_mut() {

@@ -107,6 +107,10 @@ pub struct EnvironmentConfig {
     pub current_direction_deg: f64,
     /// Seed of the wave phases and frequencies and of the gusts.
     pub seed: u64,
+    /// A constant extra body-frame load `[X, Y, N]` (N, N, N·m), added to
+    /// the wave drift: e.g. the mean drift of a sea whose waves are switched
+    /// off (the quasi-static comparison of the capability trials).
+    pub extra_load: [f64; 3],
 }
 
 impl Default for EnvironmentConfig {
@@ -125,6 +129,7 @@ impl Default for EnvironmentConfig {
             current_speed: Some(0.5),
             current_direction_deg: 30.0,
             seed: 1,
+            extra_load: [0.0; 3],
         }
     }
 }
@@ -277,6 +282,7 @@ pub struct Weather {
     wind_from: f64,
     gust: Option<NpdGust>,
     waves: Option<Waves>,
+    extra: Vector3<f64>,
     d3: Matrix3<f64>,
     m3: Matrix3<f64>,
     refs: DpReferences,
@@ -366,6 +372,9 @@ impl Weather {
         } else {
             None
         };
+        for (i, x) in env.extra_load.iter().enumerate() {
+            finite(&format!("environment.extra_load[{i}]"), *x)?;
+        }
         for (i, s) in sensors.gnss_sigma.iter().enumerate() {
             non_negative(&format!("sensors.gnss_sigma[{i}]"), *s)?;
         }
@@ -422,6 +431,7 @@ impl Weather {
             wind_from: env.wind_direction_deg.to_radians(),
             gust,
             waves,
+            extra: Vector3::from(env.extra_load),
             d3: dof3.d,
             m3: dof3.m,
             refs,
@@ -477,7 +487,7 @@ impl Weather {
         } else {
             Vector3::zeros()
         };
-        let (mut drift, mut eta_w, mut elevation) = (Vector3::zeros(), Vector3::zeros(), 0.0);
+        let (mut drift, mut eta_w, mut elevation) = (self.extra, Vector3::zeros(), 0.0);
         if let Some(w) = &mut self.waves {
             let pose = w.loads.pose();
             if ssa(psi - pose[2]).abs() > 1f64.to_radians() {
@@ -488,7 +498,7 @@ impl Weather {
                 eta_w = Vector3::new(c * m[0] - s * m[1], s * m[0] + c * m[1], m[5]);
             }
             let l = w.loads.step();
-            drift = Vector3::new(l.slow_drift[0], l.slow_drift[1], l.slow_drift[5]);
+            drift += Vector3::new(l.slow_drift[0], l.slow_drift[1], l.slow_drift[5]);
             elevation = w.elevation.next_elevation();
         }
         let r = yaw3(psi);
