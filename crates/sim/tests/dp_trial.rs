@@ -2,7 +2,8 @@
 //! with gusts and waves off (the sea's mean drift kept as a constant load),
 //! the time-domain limit found by keel-capability's bisection tends to the
 //! quasi-static one on the same loads and thrusters; with them on it is not
-//! above it beyond noise. Short runs, a few directions, 1 m/s tolerance.
+//! above it beyond noise. Thrusters 1 and 2 lost (the intact rig holds the
+//! whole ST-0111 table), directions 45° and 90°, short runs, 1 m/s tolerance.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use keel_capability::dynamic::{Criteria, DynamicAnalysis};
@@ -12,7 +13,7 @@ use keel_models::thruster::ThrusterLayout;
 use keel_sim::dp::{EnvironmentConfig, ObserverConfig, SensorConfig, ThrusterConfig, WeatherTrial};
 use nalgebra::Vector3;
 
-const DIRECTIONS: [f64; 3] = [0.0, 45.0, 90.0];
+const DIRECTIONS: [f64; 2] = [45.0, 90.0];
 
 fn trial(gusts: bool, waves: bool, duration: f64) -> WeatherTrial {
     let base = ThrusterConfig {
@@ -22,6 +23,12 @@ fn trial(gusts: bool, waves: bool, duration: f64) -> WeatherTrial {
         ..ThrusterConfig::default()
     };
     WeatherTrial::new(base, duration).unwrap()
+}
+
+/// Thrusters 1 and 2 lost: the intact rig holds the whole ST-0111 table
+/// quasi-statically, so the comparison needs a case whose limit lies inside it.
+fn case() -> FailureCase {
+    FailureCase::group("thrusters 1 and 2", &[1, 2], 4).unwrap()
 }
 
 fn static_limits() -> Vec<f64> {
@@ -34,23 +41,29 @@ fn static_limits() -> Vec<f64> {
         EnvironmentCurve::st0111_level1(),
     )
     .unwrap();
-    let mut alloc = cap.allocator(&FailureCase::intact()).unwrap();
-    DIRECTIONS.iter().map(|&d| cap.limit(&mut alloc, d).unwrap().wind_mps).collect()
+    let mut alloc = cap.allocator(&case()).unwrap();
+    let top = EnvironmentCurve::st0111_level1().max_wind();
+    let limits: Vec<f64> = DIRECTIONS.iter().map(|&d| cap.limit(&mut alloc, d).unwrap().wind_mps).collect();
+    // Control: every limit is inside the curve, so agreement is not both at its top.
+    assert!(limits.iter().all(|&w| w < top - 2.0), "{limits:?} at the top {top}");
+    limits
 }
 
 fn dynamic_limits(t: &WeatherTrial, criteria: Criteria) -> Vec<f64> {
     let a = DynamicAnalysis::new(EnvironmentCurve::st0111_level1(), criteria, &[1], 1.0).unwrap();
-    DIRECTIONS.iter().map(|&d| a.limit(t, &FailureCase::intact(), d, &|| {}).unwrap().limit.wind_mps).collect()
+    DIRECTIONS.iter().map(|&d| a.limit(t, &case(), d, &|| {}).unwrap().limit.wind_mps).collect()
 }
 
 /// Gusts and waves off, 1500 s runs: the time-domain limit is within 2 m/s
 /// (the bisection tolerance plus the slow approach to saturation) of the
-/// quasi-static one and never above it by more than the tolerance. With a
-/// wide footprint (50 m, 30°) only saturation stops the loop.
+/// quasi-static one and never above it by more than the tolerance. A
+/// 10 m footprint with a tight 2° heading band: a wide band would let the
+/// rig weathervane to a kinder heading and hold more than the fixed-heading
+/// quasi-static balance.
 #[test]
 fn steady_time_domain_limit_tends_to_the_quasi_static_one() {
     let stat = static_limits();
-    let wide = Criteria { radius_m: 50.0, heading_deg: 30.0 };
+    let wide = Criteria { radius_m: 10.0, heading_deg: 2.0 };
     let dynamic = dynamic_limits(&trial(false, false, 1500.0), wide);
     for ((d, s), t) in DIRECTIONS.iter().zip(&stat).zip(&dynamic) {
         println!("direction {d:>4}°: quasi-static {s:.2} m/s, time-domain (steady) {t:.2} m/s, gap {:.2}", s - t);
