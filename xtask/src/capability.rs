@@ -21,9 +21,9 @@
 use crate::config::{ConfigError, ConfigFile, parse_or_default};
 use crate::error::Error;
 use crate::plot::Figure;
+use crate::progress::Progress;
 use crate::report::{Outcome, Section, ShownFigure};
 use crate::scenario::Summary;
-use crate::progress::Progress;
 use keel_capability::dynamic::{Criteria, DynamicAnalysis};
 use keel_capability::shard::{self, Part, Shard};
 use keel_capability::vessel::RigLoads;

@@ -2,9 +2,9 @@
 //! commands out in the layout's own numbering, and thrusters taken out of
 //! and returned to service.
 
+use crate::{AllocationError, AzimuthCommands, PseudoInverse};
 #[cfg(feature = "std")]
 use crate::{Constrained, RateAware};
-use crate::{AllocationError, AzimuthCommands, PseudoInverse};
 #[cfg(not(feature = "std"))]
 use alloc::boxed::Box;
 use nalgebra::Vector3;

@@ -5,7 +5,7 @@ use super::point::{DpLoop, ThrustPoint};
 use super::thrusters::ThrusterDp;
 use super::weather::{EnvironmentConfig, ObserverConfig, SensorConfig, Weather};
 use super::{DpError, config_error};
-use keel_allocation::{AllocationError, Allocator, Constrained, PseudoInverse, ThrusterDrive};
+use keel_allocation::{AllocationError, Allocator, Constrained, PseudoInverse, RateAware, ThrusterDrive};
 use keel_capability::dynamic::Criteria;
 use keel_control::dp::{DpGains, DpPid};
 use keel_control::reference::ReferenceModel3;
@@ -26,17 +26,27 @@ pub enum AllocatorKind {
     /// method, which answers every finite demand (clarabel is only its
     /// optional test reference, never a fallback).
     Constrained,
+    /// The constrained problem with each azimuth's turn and each thruster's
+    /// thrust change limited to what one sample `h` allows, linearised about
+    /// the current angles ([`RateAware`], Johansen, Fossen & Berge 2004): the
+    /// commanded angles are reachable, so commanded and achieved azimuths
+    /// agree and near-zero thrust never flips an azimuth by 180°.
+    RateAware,
 }
 
 impl AllocatorKind {
-    /// The allocator for `layout`, equal weights.
+    /// The allocator for `layout`, equal weights, called once per sample of
+    /// `h` seconds (the rate-aware allocator's rate limits are per sample).
     ///
     /// # Errors
-    /// As [`PseudoInverse::unweighted`] and [`Constrained::new`].
-    pub fn build(self, layout: &ThrusterLayout) -> Result<Box<dyn Allocator + Send>, AllocationError> {
+    /// As [`PseudoInverse::unweighted`], [`Constrained::new`] and
+    /// [`RateAware::new`] (which refuses an `h` that is not positive).
+    pub fn build(self, layout: &ThrusterLayout, h: f64) -> Result<Box<dyn Allocator + Send>, AllocationError> {
+        let weights = vec![1.0; layout.len()];
         Ok(match self {
             AllocatorKind::PseudoInverse => Box::new(PseudoInverse::unweighted(layout)?),
-            AllocatorKind::Constrained => Box::new(Constrained::new(layout, &vec![1.0; layout.len()])?),
+            AllocatorKind::Constrained => Box::new(Constrained::new(layout, &weights)?),
+            AllocatorKind::RateAware => Box::new(RateAware::new(layout, &weights, h)?),
         })
     }
 }
@@ -298,7 +308,7 @@ impl ThrusterConfig {
                 format!("must be 0 (no lag) or a positive time in s, got {}", self.lag_s),
             ));
         };
-        let allocator = self.allocator.build(&layout)?;
+        let allocator = self.allocator.build(&layout, self.h)?;
         let drive = ThrusterDrive::new(layout, allocator, lag)?;
         let mut setpoints = self.setpoints.clone();
         for (k, sp) in setpoints.iter().enumerate() {
