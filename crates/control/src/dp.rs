@@ -37,6 +37,7 @@
 
 use crate::error::{ControlError, limit, no_overflow, positive, sym_part_definite};
 use keel_math::Definiteness::{Definite, Semidefinite};
+use keel_math::angle::{MAX_ANGLE, check_angle};
 use keel_math::{Entry, InvalidInput};
 use keel_math::{rotation::yaw3, sat, ssa, trig::sin_cos, validate};
 use nalgebra::{Matrix3, Vector3};
@@ -222,6 +223,8 @@ impl DpPid {
     /// # Errors
     /// [`ControlError::Invalid`] (`NonFinite`) naming the entry, e.g. `"nu[2]"`, if an input
     /// is NaN or infinite, so one bad sample cannot put NaN into the integrator;
+    /// [`ControlError::Invalid`] (`OutOfRange`) naming `eta(3)` or `eta_d(3)` for a
+    /// heading beyond [`keel_math::angle::MAX_ANGLE`];
     /// [`ControlError::Invalid`] (`Overflow`) (`"tau[i]"`, `"integral[i]"`) if finite but
     /// huge inputs would make the command or the integrator non-finite. On
     /// error the controller is unchanged.
@@ -239,6 +242,11 @@ impl DpPid {
                     InvalidInput::check_finite(name, Entry::Index(i + 1), *x)?;
                 }
             }
+        }
+        // One policy for huge angles (keel-math's MAX_ANGLE): refused, not wrapped.
+        if eta[2].abs() > MAX_ANGLE || eta_d[2].abs() > MAX_ANGLE {
+            check_angle("eta", Entry::Index(3), eta[2])?;
+            check_angle("eta_d", Entry::Index(3), eta_d[2])?;
         }
         // Rᵀ(ψ) v as the planar rotation it is (yaw3's transpose, without the 3 × 3 product).
         let (s, c) = sin_cos(eta[2]);

@@ -20,7 +20,8 @@
 //! keeps it well below the PD poles.
 
 use crate::error::{ControlError, limit, no_overflow, positive};
-use keel_math::{Entry, InvalidInput, sat, ssa};
+use keel_math::angle::check_angle;
+use keel_math::{Entry, InvalidInput, Reason, sat, ssa};
 
 /// Heading PD gains from the Nomoto model: returns `(Kp, Kd)` (rad/rad,
 /// rad·s/rad) for time constant `t` (s), gain `k` (1/s), closed-loop natural
@@ -39,6 +40,65 @@ pub fn pd_gains(t: f64, k: f64, omega0: f64, zeta: f64) -> Result<(f64, f64), Co
     Ok((kp, kd))
 }
 
+/// Spectral radius of the sampled heading loop: the Nomoto plant `ψ̇ = r`,
+/// `T ṙ + r = K δ` under zero-order hold (exact discretization, `E = e^{−h/T}`)
+///
+/// ```text
+/// Φ = [[1, T(1 − E)], [0, E]],   Γ = [K (h − T(1 − E)), K (1 − E)]ᵀ
+/// ```
+///
+/// closed by `δ = −Kp ψ − Kd r` held over the step: the largest `|q|` of
+/// `Φ − Γ [Kp Kd]` (Franklin–Powell–Workman, *Digital Control of Dynamic
+/// Systems*, §4.3). Below 1 the sampled loop is stable.
+pub fn sampled_radius(t: f64, k: f64, kp: f64, kd: f64, h: f64) -> f64 {
+    let one_minus_e = -(-h / t).exp_m1();
+    let e = 1.0 - one_minus_e;
+    let (g1, g2) = (k * (h - t * one_minus_e), k * one_minus_e);
+    // Closed-loop matrix [[a, b], [c, d]].
+    let (a, b) = (1.0 - g1 * kp, t * one_minus_e - g1 * kd);
+    let (c, d) = (-g2 * kp, e - g2 * kd);
+    let (tr, det) = (a + d, a * d - b * c);
+    let disc = tr * tr / 4.0 - det;
+    if disc >= 0.0 {
+        let r = disc.sqrt();
+        (tr / 2.0 + r).abs().max((tr / 2.0 - r).abs())
+    } else {
+        // A complex pair: |q|² = det.
+        det.max(0.0).sqrt()
+    }
+}
+
+/// The discrete stability bound (s) of the heading loop of [`HeadingPd::new`]
+/// with the gains of [`pd_gains`]: the shortest `h` at which
+/// [`sampled_radius`] reaches 1, found by a geometric scan from `h = 10⁻⁶ T`
+/// and 60 bisections (relative precision 1e-15). `f64::INFINITY` if the loop
+/// stays stable up to `h = 10⁶ T`.
+///
+/// # Errors
+/// As [`pd_gains`].
+pub fn max_step(t: f64, k: f64, omega0: f64, zeta: f64) -> Result<f64, ControlError> {
+    let (kp, kd) = pd_gains(t, k, omega0, zeta)?;
+    let unstable = |h: f64| sampled_radius(t, k, kp, kd, h) >= 1.0;
+    let scale = t.min(1.0 / omega0);
+    let mut lo = 1e-6 * scale;
+    if unstable(lo) {
+        return Ok(lo);
+    }
+    let mut hi = lo;
+    while !unstable(hi) {
+        lo = hi;
+        hi *= 1.25;
+        if hi > 1e6 * t.max(1.0 / omega0) {
+            return Ok(f64::INFINITY);
+        }
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if unstable(mid) { hi = mid } else { lo = mid }
+    }
+    Ok(hi)
+}
+
 /// A stateful heading PD/PID autopilot (rad in, rudder angle rad out).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HeadingPd {
@@ -54,10 +114,17 @@ impl HeadingPd {
     /// PD autopilot with the gains of [`pd_gains`] and sample time `h` (s).
     ///
     /// # Errors
-    /// As [`pd_gains`], and [`ControlError::Invalid`] (`NotPositive`) for `h`.
+    /// As [`pd_gains`], and [`ControlError::Invalid`] (`NotPositive`) for `h`;
+    /// [`keel_math::Reason::StepTooLong`] naming `h` if the sampled loop is
+    /// unstable at `h` ([`sampled_radius`] ≥ 1; the bound in the error is
+    /// [`max_step`]).
     pub fn new(t: f64, k: f64, omega0: f64, zeta: f64, h: f64) -> Result<Self, ControlError> {
         let (kp, kd) = pd_gains(t, k, omega0, zeta)?;
         positive("h", Entry::Whole, h)?;
+        if sampled_radius(t, k, kp, kd, h) >= 1.0 {
+            let max = max_step(t, k, omega0, zeta)?;
+            return Err(InvalidInput::scalar("h", h, Reason::StepTooLong { max }).into());
+        }
         Ok(Self { kp, kd, ki: 0.0, h, delta_max: f64::INFINITY, z: 0.0 })
     }
 
@@ -104,13 +171,16 @@ impl HeadingPd {
     /// # Errors
     /// [`ControlError::Invalid`]: [`keel_math::Reason::NotFinite`] naming the input (`psi`,
     /// `r`, `psi_d`, `r_d`) if one is NaN or infinite, so a bad sensor sample
-    /// cannot put NaN into the integrator; [`keel_math::Reason::Overflow`] if finite but huge inputs
+    /// cannot put NaN into the integrator; [`keel_math::Reason::OutOfRange`] for a heading
+    /// beyond [`keel_math::angle::MAX_ANGLE`]; [`keel_math::Reason::Overflow`] if finite but huge inputs
     /// would make the command or the integrator non-finite. On error the
     /// autopilot is unchanged.
     pub fn update(&mut self, psi: f64, r: f64, psi_d: f64, r_d: f64) -> Result<f64, ControlError> {
         for (what, v) in [("psi", psi), ("r", r), ("psi_d", psi_d), ("r_d", r_d)] {
             InvalidInput::check_finite(what, Entry::Whole, v)?;
         }
+        check_angle("psi", Entry::Whole, psi)?;
+        check_angle("psi_d", Entry::Whole, psi_d)?;
         let e = no_overflow("ssa(psi - psi_d)", Entry::Whole, ssa(psi - psi_d))?;
         let pd = -self.kp * e - self.kd * (r - r_d);
         let old = no_overflow("delta", Entry::Whole, pd - self.ki * self.z)?;

@@ -14,7 +14,7 @@
 //! commanded acceleration once, in `τ = m a` (not also inside `a`).
 
 use crate::error::{ControlError, limit, no_overflow, positive};
-use keel_math::{Entry, InvalidInput, sat};
+use keel_math::{Entry, InvalidInput, Reason, sat};
 
 /// The feedback-linearising PI surge-speed controller (m/s in, N out).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -36,15 +36,33 @@ impl SurgeSpeed {
     /// # Errors
     /// [`ControlError::Invalid`]: [`keel_math::Reason::NotPositive`] if `m`, `lambda` or
     /// `h` is not finite and positive; [`keel_math::Reason::Negative`] if `d` is negative
-    /// or not finite; [`keel_math::Reason::Overflow`] if `Ki = λ²` overflows.
+    /// or not finite; [`keel_math::Reason::Overflow`] if `Ki = λ²` overflows;
+    /// [`keel_math::Reason::StepTooLong`] naming `h` if `h ≥` [`Self::max_step`]`(λ)`.
     pub fn new(m: f64, d: f64, lambda: f64, h: f64) -> Result<Self, ControlError> {
         positive("m", Entry::Whole, m)?;
         InvalidInput::check_non_negative("d", Entry::Whole, d)?;
         positive("lambda", Entry::Whole, lambda)?;
         positive("h", Entry::Whole, h)?;
+        let max = Self::max_step(lambda);
+        if h >= max {
+            return Err(InvalidInput::scalar("h", h, Reason::StepTooLong { max }).into());
+        }
         let kp = no_overflow("Kp", Entry::Whole, 2.0 * lambda)?;
         let ki = no_overflow("Ki", Entry::Whole, lambda * lambda)?;
         Ok(Self { m, d, kp, ki, h, tau_max: f64::INFINITY, z: 0.0 })
+    }
+
+    /// The discrete stability bound of the sampled loop (s): `2/λ`.
+    ///
+    /// With the update order of [`Self::update`] and the thrust held over the
+    /// step, the feedback-linearised error system `(ũ, z)` samples to
+    /// `ũ_{k+1} = ũ_k − h (2λ ũ_k + λ² z_k)`, `z_{k+1} = z_k + h ũ_k`, whose
+    /// characteristic polynomial is `(q − (1 − λh))²`: a double pole at
+    /// `1 − λh`, inside the unit circle exactly when `0 < λh < 2`. At
+    /// `λh ≥ 2` the speed error grows without bound (the loop of issue #21 with
+    /// λ = 25 rad/s, h = 0.1 s reached u = −1e85 m/s).
+    pub fn max_step(lambda: f64) -> f64 {
+        2.0 / lambda
     }
 
     /// The same controller with the thrust limited to `|τ| ≤ tau_max` (N) and
@@ -105,7 +123,6 @@ impl SurgeSpeed {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use keel_math::Reason;
 
     /// Simulates the plant m u̇ + d|u|u = τ under the controller (RK4 plant, ZOH τ).
     fn run(ctrl: &mut SurgeSpeed, m: f64, d: f64, u0: f64, u_d: f64, t_end: f64, h: f64) -> Vec<(f64, f64)> {

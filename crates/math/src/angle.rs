@@ -1,5 +1,6 @@
 //! Angle wrapping and saturation.
 
+use crate::invalid::{Entry, InvalidInput, Reason};
 use crate::trig::{atan2, atan2_lanes, sin_cos};
 use nalgebra::Vector2;
 use std::f64::consts::PI;
@@ -13,6 +14,17 @@ use std::f64::consts::PI;
 /// commands) so a crossing of ±π never causes a jump of 2π.
 ///
 /// A non-finite input is returned unchanged (NaN stays NaN).
+///
+/// The reduction agrees with `sin`/`cos` for every finite input: within
+/// `|x| < 10⁴` rad the Euclidean remainder by the double `2π`, whose error
+/// grows with the number of turns to at most 2e-12 rad; beyond that
+/// `atan2(sin x, cos x)` with [`crate::trig::sin_cos`] (libm's exactly
+/// reduced `sin x` and `cos x` from 10⁵ rad on), so `sin(ssa(x)) = sin(x)` to
+/// rounding even at `x = 10²⁰`. (The remainder alone is off there by whole
+/// radians: the double `2π` differs from 2π by 2.4e-16.) Such an angle
+/// carries no heading information (one ulp of 10²⁰ is 16 384 rad); the
+/// library's entry points refuse angles beyond [`MAX_ANGLE`] with
+/// [`check_angle`].
 #[doc(alias = "smallest_signed_angle")]
 #[inline]
 pub fn ssa(x: f64) -> f64 {
@@ -29,9 +41,43 @@ fn ssa_wrap(x: f64) -> f64 {
     if !x.is_finite() {
         return x;
     }
+    if x.abs() >= SSA_REMAINDER_MAX {
+        let (s, c) = sin_cos(x);
+        let y = atan2(s, c);
+        return if y >= PI { -PI } else { y };
+    }
     let y = (x + PI).rem_euclid(2.0 * PI) - PI;
     // rem_euclid can return exactly 2π through rounding; keep the half-open range.
     if y >= PI { y - 2.0 * PI } else { y }
+}
+
+/// Beyond this magnitude (rad) [`ssa`] reduces through `sin`/`cos` instead of
+/// the remainder by the double `2π` (whose error, about `|x|` · 4e-17, would
+/// pass 1e-12 rad).
+const SSA_REMAINDER_MAX: f64 = 1e4;
+
+/// The largest angle magnitude (rad) Keel's public entry points accept:
+/// `10⁹` rad. One ulp there is 1.2e-7 rad, finer than any heading sensor, so
+/// an angle this large still means something, while beyond about `10¹⁵` rad a
+/// heading change of a whole radian no longer changes the number. An angle
+/// past the bound is almost certainly a unit or integration error, and is
+/// refused rather than silently wrapped.
+pub const MAX_ANGLE: f64 = 1e9;
+
+/// `Ok(x)` if the angle `x` (rad) is finite and `|x| ≤` [`MAX_ANGLE`], else
+/// [`Reason::NotFinite`] or [`Reason::OutOfRange`] naming `input` and `entry`.
+/// The one policy for huge angles, applied wherever an angle enters a
+/// public function (a heading, an Euler angle, a set-point).
+///
+/// # Errors
+/// As above; the [`InvalidInput`] carries the value.
+#[inline]
+pub fn check_angle(input: &'static str, entry: Entry, x: f64) -> Result<f64, InvalidInput> {
+    if x.abs() <= MAX_ANGLE {
+        return Ok(x);
+    }
+    InvalidInput::check_finite(input, entry, x)?;
+    Err(InvalidInput::new(input, entry, x, Reason::OutOfRange { min: -MAX_ANGLE, max: MAX_ANGLE }))
 }
 
 /// Saturation: clamps `x` to `[-limit, limit]`. A negative `limit` is taken by
@@ -188,6 +234,41 @@ mod tests {
             prop_assert!(y.abs() <= l);
             if x.abs() <= l { prop_assert_eq!(y, x); }
         }
+    }
+
+    proptest! {
+        /// Issue #21 item 9: `ssa` agrees with `sin`/`cos` (libm) at every
+        /// finite magnitude, up to 10³⁰⁸.
+        #[test]
+        fn ssa_agrees_with_sin_and_cos(m in 1.0f64..2.0, e in -10i32..1023, neg in any::<bool>()) {
+            let x = if neg { -m } else { m } * 2f64.powi(e);
+            let y = ssa(x);
+            prop_assert!((-PI..PI).contains(&y));
+            prop_assert!((y.sin() - x.sin()).abs() < 5e-12, "sin(ssa({x})) = {} vs {}", y.sin(), x.sin());
+            prop_assert!((y.cos() - x.cos()).abs() < 5e-12, "cos(ssa({x})) = {} vs {}", y.cos(), x.cos());
+        }
+    }
+
+    /// The huge-angle cases of issue #21, against libm; the control: the
+    /// remainder by the double 2π alone is whole radians off at 10²⁰.
+    #[test]
+    fn huge_angles_reduce_consistently() {
+        for x in [1e20, -1e20, 1e5, 3.7e12, f64::MAX, -f64::MAX] {
+            let y = ssa(x);
+            assert!((y.sin() - x.sin()).abs() < 1e-14 && (y.cos() - x.cos()).abs() < 1e-14, "{x}: {y}");
+        }
+        let naive = (1e20 + PI).rem_euclid(2.0 * PI) - PI;
+        assert!((naive.sin() - 1e20_f64.sin()).abs() > 0.1, "the control must disagree: {naive}");
+    }
+
+    #[test]
+    fn angles_beyond_the_bound_are_refused() {
+        assert_eq!(check_angle("psi", Entry::Whole, -MAX_ANGLE), Ok(-MAX_ANGLE));
+        assert_eq!(check_angle("psi", Entry::Whole, 0.3), Ok(0.3));
+        let e = check_angle("eta", Entry::Index(6), 1e20).unwrap_err();
+        assert_eq!(e.to_string(), "eta(6) = 1.000e20 must lie in [-1.000e9, 1.000e9]");
+        assert_eq!(check_angle("psi", Entry::Whole, f64::NAN).unwrap_err().reason, Reason::NotFinite);
+        assert_eq!(check_angle("psi", Entry::Whole, f64::INFINITY).unwrap_err().reason, Reason::NotFinite);
     }
 
     #[test]

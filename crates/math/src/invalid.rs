@@ -132,6 +132,13 @@ pub enum Reason {
         /// Largest amplification over the modes.
         radius: f64,
     },
+    /// A sample time `h` (s, the value) beyond the sampled system's discrete
+    /// stability bound `max` (s): every step at least this long lets the
+    /// fastest mode grow, so the run would diverge.
+    StepTooLong {
+        /// The stability bound (s); a stable `h` is below it.
+        max: f64,
+    },
     /// An entry of a list that must be strictly increasing (a table's
     /// abscissae, such as angles) is not above the entry before it.
     NotIncreasing {
@@ -158,6 +165,13 @@ impl fmt::Display for Reason {
             Self::Empty => f.write_str("is empty"),
             Self::UnstableStep { radius } => {
                 write!(f, "is too long: the step amplifies the fastest mode by {} (must be < 1)", Short(*radius))
+            }
+            Self::StepTooLong { max } => {
+                write!(
+                    f,
+                    "s is beyond the discrete stability bound of {} s: the sampled loop would diverge",
+                    Short(*max)
+                )
             }
             Self::NotIncreasing { previous } => {
                 write!(f, "must be greater than the entry before it ({})", Short(*previous))
@@ -318,6 +332,11 @@ mod tests {
         assert_eq!(e.to_string(), "current_n has 4 entries, 3 are required");
         let e = InvalidInput::new("angle_deg", Entry::Index(3), 40.0, Reason::NotIncreasing { previous: 45.0 });
         assert_eq!(e.to_string(), "angle_deg(3) = 40 must be greater than the entry before it (45)");
+        let e = InvalidInput::scalar("h", 10.0, Reason::StepTooLong { max: 2.0 });
+        assert_eq!(
+            e.to_string(),
+            "h = 10 s is beyond the discrete stability bound of 2 s: the sampled loop would diverge"
+        );
     }
 
     #[test]

@@ -12,6 +12,8 @@
 
 use crate::current::{body_current_rate, relative_velocity};
 use crate::error::ModelError;
+use keel_math::angle::{MAX_ANGLE, check_angle};
+use keel_math::integrate::Method;
 use keel_math::rotation::{GIMBAL_MARGIN, rzyx, tzyx};
 use keel_math::validate::ensure_finite_slice;
 use keel_math::validate::{ensure_finite, ensure_positive_definite, ensure_positive_semidefinite, ensure_symmetric};
@@ -408,7 +410,9 @@ impl Rig {
     ///
     /// # Errors
     /// [`ModelError::Math`] (gimbal lock) when `|θ|` is within
-    /// `GIMBAL_MARGIN` of 90°; [`ModelError::Invalid`] with
+    /// `GIMBAL_MARGIN` of 90°; [`ModelError::Invalid`] with [`Reason::OutOfRange`]
+    /// naming `eta(4)` or `eta(6)` for a roll or yaw beyond
+    /// [`keel_math::angle::MAX_ANGLE`]; [`ModelError::Invalid`] with
     /// [`Reason::NotFinite`] naming the first non-finite input (`eta(i)`,
     /// `nu(i)`, `tau(i)`, `current_n(i)`), or [`Reason::Overflow`] naming the
     /// result (`nu_dot(i)`, `eta_dot(i)`) when finite but huge inputs overflow.
@@ -420,6 +424,11 @@ impl Rig {
         tau: &Vector6<f64>,
         current_n: &Vector3<f64>,
     ) -> Result<(Vector6<f64>, Vector6<f64>), ModelError> {
+        // One policy for huge angles (keel-math's MAX_ANGLE): refused, not wrapped.
+        if eta[3].abs() > MAX_ANGLE || eta[5].abs() > MAX_ANGLE {
+            check_angle("eta", Entry::Index(4), eta[3])?;
+            check_angle("eta", Entry::Index(6), eta[5])?;
+        }
         let r = rzyx(eta[3], eta[4], eta[5]);
         // Θ̇ = T(Θ) ω, with T's trigonometry read off R's last row
         // (−sin θ, cos θ sin φ, cos θ cos φ) instead of evaluated again: the
@@ -501,6 +510,36 @@ impl Rig {
         a
     }
 
+    /// The discrete stability bound (s) of integrating the rig by `method`
+    /// with a fixed step: the largest `h` for which one step damps every mode
+    /// of the linearization [`Rig::linear_system`], i.e. `|R(hλ)| ≤ 1` for
+    /// every eigenvalue `λ` of `A`, with `R` the method's stability function
+    /// (Euler `1 + z`, RK4 `1 + z + z²/2 + z³/6 + z⁴/24`; Hairer–Wanner,
+    /// *Solving ODEs II*, §IV.2). Modes with `λ = 0` (free surge, sway, yaw)
+    /// are neutral for every `h` and do not bound it; an undamped oscillation
+    /// gives Euler a bound of 0. `f64::INFINITY` when no mode bounds the step.
+    ///
+    /// This is the open-loop rig only: a controller closing the loop adds its
+    /// own bound (see keel-control's step checks), and the smaller one rules.
+    pub fn max_step(&self, method: Method) -> f64 {
+        let a = self.linear_system();
+        a.complex_eigenvalues().iter().map(|l| mode_max_step(method, l.re, l.im)).fold(f64::INFINITY, f64::min)
+    }
+
+    /// `Ok(h)` if `h` is a positive step below [`Rig::max_step`] for `method`.
+    ///
+    /// # Errors
+    /// [`ModelError::Invalid`] naming `h`: [`Reason::NotPositive`], or
+    /// [`Reason::StepTooLong`] carrying the bound.
+    pub fn check_step(&self, method: Method, h: f64) -> Result<f64, ModelError> {
+        InvalidInput::check_positive("h", Entry::Whole, h)?;
+        let max = self.max_step(method);
+        if h >= max {
+            return Err(InvalidInput::scalar("h", h, Reason::StepTooLong { max }).into());
+        }
+        Ok(h)
+    }
+
     /// The 3-DOF horizontal-plane reduction of eq. (41)–(43): rows and columns
     /// surge, sway, yaw of `M_RB + M_A` and `D`. See [`Dof3`] for the
     /// assumptions.
@@ -508,6 +547,56 @@ impl Rig {
         let pick = |m: &Matrix6<f64>| Matrix3::from_fn(|i, j| m[(HORIZONTAL[i], HORIZONTAL[j])]);
         Dof3 { m: pick(&self.m), d: pick(&self.d) }
     }
+}
+
+/// `|R(z)|` of `method`'s stability function at `z = x + iy`.
+fn amplification(method: Method, x: f64, y: f64) -> f64 {
+    // Complex arithmetic on (re, im) pairs: no dependency beyond nalgebra's.
+    let mul = |(a, b): (f64, f64), (c, d): (f64, f64)| (a * c - b * d, a * d + b * c);
+    let z = (x, y);
+    let (re, im) = match method {
+        Method::Euler => (1.0 + x, y),
+        Method::Rk4 => {
+            let z2 = mul(z, z);
+            let z3 = mul(z2, z);
+            let z4 = mul(z3, z);
+            (1.0 + x + z2.0 / 2.0 + z3.0 / 6.0 + z4.0 / 24.0, y + z2.1 / 2.0 + z3.1 / 6.0 + z4.1 / 24.0)
+        }
+    };
+    re.hypot(im)
+}
+
+/// The step bound of one mode `λ = re + i·im` (1/s): the first `h > 0` at
+/// which `|R(hλ)|` exceeds 1, by a scan of `|z| = h|λ|` in steps of 1e-3 up
+/// to 3.5 (beyond every explicit RK4 step's region) and 60 bisections.
+fn mode_max_step(method: Method, re: f64, im: f64) -> f64 {
+    let size = re.hypot(im);
+    if size.is_nan() || size <= 1e-12 {
+        return f64::INFINITY;
+    }
+    if re > 0.0 {
+        return 0.0; // a growing mode: no step makes it decay
+    }
+    let (ux, uy) = (re / size, im / size);
+    let grows = |s: f64| amplification(method, s * ux, s * uy) > 1.0 + 1e-12;
+    let (mut lo, mut hi) = (0.0, f64::NAN);
+    let mut s = 1e-3;
+    while s <= 3.5 {
+        if grows(s) {
+            hi = s;
+            break;
+        }
+        lo = s;
+        s += 1e-3;
+    }
+    if hi.is_nan() {
+        return f64::INFINITY;
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if grows(mid) { hi = mid } else { lo = mid }
+    }
+    lo / size
 }
 
 #[cfg(test)]
