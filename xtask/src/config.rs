@@ -80,13 +80,61 @@ impl ConfigFile {
     ///
     /// # Errors
     /// [`ConfigError::Parse`] naming the line, column and key of the first problem.
+    ///
+    /// A fixed-length array given too many entries (`eta0` with 8 of 6) is
+    /// refused as [`ConfigError::Invalid`] naming the key and the expected
+    /// length: serde fills a `[f64; N]` from the first `N` entries and would
+    /// otherwise drop the rest without a word.
     pub fn parse<T: DeserializeOwned>(&self) -> Result<T, ConfigError> {
         let de = toml::Deserializer::parse(&self.text).map_err(|e| self.parse_error(None, &e))?;
-        serde_path_to_error::deserialize(de).map_err(|e| {
+        let value = serde_path_to_error::deserialize(de).map_err(|e| {
             let key = e.path().to_string();
             let key = (key != "." && !key.is_empty()).then_some(key);
             self.parse_error(key, e.inner())
-        })
+        })?;
+        self.check_array_lengths::<T>()?;
+        Ok(value)
+    }
+
+    /// Refuses an array with more entries than its fixed-length field holds.
+    ///
+    /// The expected length is found by asking the type itself: each array of
+    /// the document in turn is emptied and the document deserialized again.
+    /// A growable list (`Vec`) accepts the empty array; a fixed-length one
+    /// refuses it with serde's "expected an array of length N", at the same
+    /// key (checked, so another field's error is never misattributed).
+    fn check_array_lengths<T: DeserializeOwned>(&self) -> Result<(), ConfigError> {
+        let Ok(root) = self.text.parse::<toml::Table>() else {
+            return Ok(());
+        };
+        let root = toml::Value::Table(root);
+        let mut arrays = Vec::new();
+        collect_arrays(&root, &mut Vec::new(), &mut arrays);
+        for path in arrays {
+            let mut doc = root.clone();
+            let Some(toml::Value::Array(entries)) = value_at(&mut doc, &path) else {
+                continue;
+            };
+            let got = entries.len();
+            entries.clear();
+            let Err(e) = serde_path_to_error::deserialize::<_, T>(doc) else {
+                continue;
+            };
+            let key = dotted(&path);
+            if e.path().to_string() != key {
+                continue;
+            }
+            let message = e.inner().to_string();
+            let expected = message
+                .split("expected an array of length ")
+                .nth(1)
+                .and_then(|rest| rest.split(|c: char| !c.is_ascii_digit()).next())
+                .and_then(|n| n.parse::<usize>().ok());
+            if let Some(n) = expected.filter(|&n| got > n) {
+                return Err(self.invalid(&key, format!("expected {n} entries, got {got}")));
+            }
+        }
+        Ok(())
     }
 
     /// An error for a key whose value is inconsistent, e.g.
@@ -109,6 +157,61 @@ impl ConfigFile {
 /// As [`ConfigFile::parse`].
 pub fn parse_or_default<T: DeserializeOwned + Default>(cfg: Option<&ConfigFile>) -> Result<T, ConfigError> {
     cfg.map_or_else(|| Ok(T::default()), ConfigFile::parse)
+}
+
+/// One step of a path into a TOML document: a table key or an array index.
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Step {
+    Key(String),
+    Index(usize),
+}
+
+/// The path of every array in `v` (nested ones and those inside arrays of tables too).
+fn collect_arrays(v: &toml::Value, at: &mut Vec<Step>, out: &mut Vec<Vec<Step>>) {
+    match v {
+        toml::Value::Table(t) => {
+            for (k, child) in t {
+                at.push(Step::Key(k.clone()));
+                collect_arrays(child, at, out);
+                at.pop();
+            }
+        }
+        toml::Value::Array(a) => {
+            out.push(at.clone());
+            for (i, child) in a.iter().enumerate() {
+                at.push(Step::Index(i));
+                collect_arrays(child, at, out);
+                at.pop();
+            }
+        }
+        _ => {}
+    }
+}
+
+/// The value at `path` in `v`.
+fn value_at<'a>(v: &'a mut toml::Value, path: &[Step]) -> Option<&'a mut toml::Value> {
+    path.iter().try_fold(v, |v, step| match (v, step) {
+        (toml::Value::Table(t), Step::Key(k)) => t.get_mut(k),
+        (toml::Value::Array(a), Step::Index(i)) => a.get_mut(*i),
+        _ => None,
+    })
+}
+
+/// `path` written as serde_path_to_error writes it: `a.b[2].c`.
+fn dotted(path: &[Step]) -> String {
+    let mut s = String::new();
+    for step in path {
+        match step {
+            Step::Key(k) => {
+                if !s.is_empty() {
+                    s.push('.');
+                }
+                s.push_str(k);
+            }
+            Step::Index(i) => s.push_str(&format!("[{i}]")),
+        }
+    }
+    s
 }
 
 /// 1-based (line, column) of byte offset `at` in `text` (column counted in characters).
@@ -194,6 +297,47 @@ mod tests {
         );
         let e = ConfigFile::read(Path::new("/nonexistent/keel.toml")).unwrap_err();
         assert!(e.to_string().starts_with("cannot read config /nonexistent/keel.toml:"), "{e}");
+    }
+
+    #[derive(Debug, Deserialize, Default, PartialEq)]
+    #[serde(deny_unknown_fields, default)]
+    struct Change {
+        time: f64,
+        setpoint: [f64; 3],
+    }
+
+    #[derive(Debug, Deserialize, Default, PartialEq)]
+    #[serde(deny_unknown_fields, default)]
+    struct Arrays {
+        eta0: [f64; 6],
+        outage: Option<[f64; 2]>,
+        list: Vec<f64>,
+        changes: Vec<Change>,
+    }
+
+    /// Issue #21 item 6: an over-long fixed-length array is refused naming
+    /// the key and the expected length, also inside an array of tables; a
+    /// list of any length and arrays of the right length are accepted
+    /// (controls), and a too-short array keeps serde's own message.
+    #[test]
+    fn over_long_arrays_are_refused() {
+        let parse = |text: &str| ConfigFile::from_text("a.toml", text).parse::<Arrays>();
+        let cases = [
+            ("eta0 = [0, 0, 0, 0, 0, 0, 0, 0]\n", "a.toml: key `eta0`: expected 6 entries, got 8"),
+            ("outage = [1.0, 2.0, 3.0]\n", "a.toml: key `outage`: expected 2 entries, got 3"),
+            (
+                "[[changes]]\nsetpoint = [1.0, 2.0, 3.0]\n[[changes]]\nsetpoint = [1.0, 2.0, 3.0, \"x\"]\n",
+                "a.toml: key `changes[1].setpoint`: expected 3 entries, got 4",
+            ),
+        ];
+        for (text, want) in cases {
+            assert_eq!(parse(text).unwrap_err().to_string(), want, "{text}");
+        }
+        let ok = parse("eta0 = [1, 2, 3, 4, 5, 6]\noutage = [1.0, 2.0]\nlist = [1, 2, 3, 4, 5, 6, 7, 8, 9]\n[[changes]]\nsetpoint = [1.0, 2.0, 3.0]\n").unwrap();
+        assert_eq!(ok.eta0, [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+        assert_eq!(ok.list.len(), 9);
+        let short = parse("eta0 = [1, 2]\n").unwrap_err().to_string();
+        assert!(short.starts_with("a.toml:1:8: key `eta0`: invalid length 2"), "{short}");
     }
 
     #[test]

@@ -35,6 +35,21 @@ pub enum Error {
     /// The checks could not be run.
     #[error("checks: {0}")]
     Checks(String),
+    /// SIGINT arrived; the partial output was removed.
+    #[error("interrupted (SIGINT): nothing was written, the temporary output was removed")]
+    Interrupted,
+    /// Another run holds the output directory's lock file.
+    #[error(
+        "{} is held by {}: another run is writing the same output directory; wait for it, or remove the lock if that run is gone",
+        lock.display(),
+        holder.map_or_else(|| "another process".to_string(), |p| format!("process {p}"))
+    )]
+    Locked {
+        /// The lock file.
+        lock: std::path::PathBuf,
+        /// The pid written in it, if readable.
+        holder: Option<u32>,
+    },
 }
 
 impl Error {

@@ -19,6 +19,7 @@ mod capability;
 mod checks;
 mod config;
 mod error;
+mod output;
 mod plot;
 mod progress;
 mod report;
@@ -135,6 +136,17 @@ fn usage_error_line(e: &clap::Error) -> String {
     line
 }
 
+/// Prints `error: …` and picks the exit status: 130 after SIGINT (the
+/// shell's convention, 128 + 2), 1 otherwise.
+fn failure(e: &error::Error) -> ExitCode {
+    if output::interrupted() {
+        eprintln!("error: {}", error::Error::Interrupted);
+        return ExitCode::from(130);
+    }
+    eprintln!("error: {e}");
+    ExitCode::FAILURE
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -153,6 +165,9 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    if matches!(cli.cmd, Cmd::Sim { .. } | Cmd::Report { .. }) {
+        output::catch_sigint();
+    }
     match cli.cmd {
         Cmd::Verify { json, only, strict, verbose, explain, color } => {
             let known: Vec<&str> = checks::registry().iter().map(|c| c.id).collect();
@@ -184,10 +199,7 @@ fn main() -> ExitCode {
             scenario::Recording { every: usize::try_from(csv_every).unwrap_or(usize::MAX) },
         ) {
             Ok(_) => ExitCode::SUCCESS,
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::FAILURE
-            }
+            Err(e) => failure(&e),
         },
         Cmd::Bench { json, filter } => match bench::run(filter.as_deref()) {
             Ok(r) if r.is_empty() => {
@@ -209,10 +221,7 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
             Ok(_) => ExitCode::SUCCESS,
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::FAILURE
-            }
+            Err(e) => failure(&e),
         },
         Cmd::Capability { config, level, step, out, json, shard, merge } => {
             let req = capability::Request { config, level, step, out, json, shard, merge };

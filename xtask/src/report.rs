@@ -130,6 +130,7 @@ pub fn run_checks() -> Result<Vec<Report>, Error> {
     let progress = Progress::new("checks", all.len() as u64);
     let mut reports = Vec::with_capacity(all.len());
     for c in &all {
+        crate::output::check_interrupt()?;
         progress.set_message(c.id);
         reports.extend(checks::run_all(Some(c.id)).map_err(Error::Checks)?);
         progress.inc(1);
@@ -167,15 +168,26 @@ fn run_scenario(s: &dyn Scenario, root: &Path) -> Section {
 /// # Errors
 /// [`Error::Checks`] if the checks cannot run, [`Error::Io`] if a file cannot be written.
 pub fn report(out: Option<&Path>) -> Result<Written, Error> {
-    let dir = out.map_or_else(|| Path::new("out").join("report"), Path::to_path_buf);
-    std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+    let final_dir = out.map_or_else(|| Path::new("out").join("report"), Path::to_path_buf);
+    // Written whole or not at all, as `sim` is: into a locked temporary
+    // sibling (created first, so an unwritable `--out` is reported at once),
+    // renamed into place at the end; an error or SIGINT removes it.
+    let staged = crate::output::Staged::begin(&final_dir)?;
+    let dir = staged.tmp().to_path_buf();
     let reports = run_checks()?;
     let cards: Vec<CheckCard> = reports.clone().into_par_iter().map(|r| CheckCard::render(r, &dir)).collect();
-    let sections: Vec<Section> = scenario::registry().iter().map(|s| run_scenario(*s, &dir)).collect();
-    let html = dir.join("report.html");
-    let markdown = dir.join("report.md");
-    std::fs::write(&html, to_html(&cards, &sections)).map_err(|e| Error::io(&html, e))?;
-    std::fs::write(&markdown, to_markdown(&cards, &sections)).map_err(|e| Error::io(&markdown, e))?;
+    crate::output::check_interrupt()?;
+    let mut sections = Vec::new();
+    for s in scenario::registry() {
+        sections.push(run_scenario(*s, &dir));
+        crate::output::check_interrupt()?;
+    }
+    for (name, text) in [("report.html", to_html(&cards, &sections)), ("report.md", to_markdown(&cards, &sections))] {
+        let path = dir.join(name);
+        std::fs::write(&path, text).map_err(|e| Error::io(&final_dir.join(name), e))?;
+    }
+    staged.commit()?;
+    let (html, markdown) = (final_dir.join("report.html"), final_dir.join("report.md"));
     for c in cards.iter().filter(|c| c.figure_error.is_some()) {
         println!("check {}: figure not drawn: {}", c.report.id, c.figure_error.as_deref().unwrap_or_default());
     }

@@ -43,12 +43,21 @@ pub struct ScenarioOutput {
     pub figures: Vec<Figure>,
     /// Numbers for the summary printed at the end and shown in the report.
     pub summary: Vec<Summary>,
+    /// Sentences printed after the summary as `note: …`: what the numbers
+    /// mean when a goal was missed (a target not reached, and why).
+    pub notes: Vec<String>,
 }
 
 impl ScenarioOutput {
     /// Adds a figure.
     pub fn figure(mut self, fig: Figure) -> Self {
         self.figures.push(fig);
+        self
+    }
+
+    /// Adds a note (one sentence, no line break).
+    pub fn note(mut self, text: impl Into<String>) -> Self {
+        self.notes.push(text.into());
         self
     }
 
@@ -150,7 +159,14 @@ pub fn write_outputs(out: &ScenarioOutput, dir: &Path) -> Result<Written, Error>
         std::fs::write(&path, text).map_err(|e| Error::io(&path, e))?;
         csv.push(path);
     }
-    let figures = out.figures.iter().map(|f| f.render(dir)).collect::<Result<_, _>>()?;
+    let figures = out
+        .figures
+        .iter()
+        .map(|f| {
+            crate::output::check_interrupt()?;
+            Ok::<_, Error>(f.render(dir)?)
+        })
+        .collect::<Result<_, _>>()?;
     Ok(Written { csv, figures })
 }
 
@@ -199,52 +215,38 @@ pub fn run_and_write(
     }
     let cfg = config.map(ConfigFile::read).transpose()?;
     let dir = out.map_or_else(|| Path::new("out").join("sim").join(name), Path::to_path_buf);
-    // Everything is written into a temporary sibling of `dir` and renamed into
-    // place only when the run and every file succeeded: a refused config or a
-    // failed run leaves `dir` as it was (absent, or the previous run's).
-    let stem = dir.file_name().map_or_else(|| name.to_string(), |n| n.to_string_lossy().into_owned());
-    let tmp = dir.with_file_name(format!(".{stem}.tmp-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&tmp);
-    std::fs::create_dir_all(&tmp).map_err(|e| Error::io(&dir, e))?;
-    let result = (|| {
-        let path = tmp.join("signals.csv");
-        let file = std::fs::File::create(&path).map_err(|e| Error::io(&dir.join("signals.csv"), e))?;
-        let mut csv = std::io::BufWriter::new(file);
-        let progress = Progress::new(name, 0);
-        let output = scenario.stream(cfg.as_ref(), &progress, recording, &mut csv);
-        progress.finish();
-        let output = output?;
-        csv.flush().map_err(|e| Error::io(&path, e))?;
-        drop(csv);
-        let mut written = write_outputs(&output, &tmp)?;
-        written.csv.insert(0, path);
-        Ok::<_, Error>((output, written))
-    })();
-    let (output, mut written) = match result {
-        Ok(r) => r,
-        Err(e) => {
-            let _ = std::fs::remove_dir_all(&tmp);
-            return Err(e);
-        }
-    };
-    let old = dir.with_file_name(format!(".{stem}.old-{}", std::process::id()));
-    if dir.exists() {
-        std::fs::rename(&dir, &old).map_err(|e| Error::io(&dir, e))?;
-    }
-    std::fs::rename(&tmp, &dir).map_err(|e| Error::io(&dir, e))?;
-    let _ = std::fs::remove_dir_all(&old);
-    let rebase = |p: &mut std::path::PathBuf| {
-        if let Ok(rest) = p.strip_prefix(&tmp) {
-            *p = dir.join(rest);
-        }
-    };
-    written.csv.iter_mut().for_each(rebase);
+    // Everything is written into a temporary sibling of `dir` (created now,
+    // so an unwritable `--out` costs no simulation, and under a lock file so
+    // two runs cannot interleave) and renamed into place only when the run
+    // and every file succeeded: a refused config, a failed run, a full disk
+    // or SIGINT leaves `dir` as it was (absent, or the previous run's).
+    let staged = crate::output::Staged::begin(&dir)?;
+    let path = staged.tmp().join("signals.csv");
+    let file = std::fs::File::create(&path).map_err(|e| Error::io(&dir.join("signals.csv"), e))?;
+    let mut csv = std::io::BufWriter::new(crate::output::Interruptible(file));
+    let progress = Progress::new(name, 0);
+    let output = scenario.stream(cfg.as_ref(), &progress, recording, &mut csv);
+    progress.finish();
+    crate::output::check_interrupt()?;
+    let output = output?;
+    csv.flush().map_err(|e| Error::io(&path, e))?;
+    let file = csv.into_inner().map_err(|e| Error::io(&path, e.error()))?;
+    // A full disk can surface only here, when the data reach the device.
+    file.0.sync_all().map_err(|e| Error::io(&path, e))?;
+    drop(file);
+    let mut written = write_outputs(&output, staged.tmp())?;
+    written.csv.insert(0, path);
+    written.csv = written.csv.iter().map(|p| staged.rebase(p)).collect();
     for f in &mut written.figures {
-        rebase(&mut f.png);
-        rebase(&mut f.svg);
+        f.png = staged.rebase(&f.png);
+        f.svg = staged.rebase(&f.svg);
     }
+    staged.commit()?;
     println!("{name}: {}", scenario.about());
     print!("{}", summary_table(&output.summary));
+    for note in &output.notes {
+        println!("note: {note}");
+    }
     println!(
         "wrote {} CSV file(s) and {} figure(s) (PNG + SVG) to {}",
         written.csv.len(),
@@ -375,6 +377,47 @@ pub(crate) mod tests {
         assert!(e.contains("toy.toml:1:1: key `duration`: invalid type"), "{e}");
         let missing = dir.path().join("missing.toml");
         assert!(matches!(run_and_write(&Toy, Some(&missing), Some(&out), Recording::default()), Err(Error::Config(_))));
+    }
+
+    /// A scenario whose CSV write fails half way, as on a full disk.
+    struct DiskFull;
+
+    impl Scenario for DiskFull {
+        fn name(&self) -> &'static str {
+            "full"
+        }
+        fn about(&self) -> &'static str {
+            "fails writing its CSV"
+        }
+        fn stream(
+            &self,
+            _config: Option<&ConfigFile>,
+            _progress: &Progress,
+            _recording: Recording,
+            csv: &mut dyn Write,
+        ) -> Result<ScenarioOutput, Error> {
+            csv.write_all(&[b'1'; 10_000]).map_err(|e| Error::io(Path::new("signals.csv"), e))?;
+            Err(Error::io(Path::new("signals.csv"), std::io::Error::from(std::io::ErrorKind::StorageFull)))
+        }
+    }
+
+    /// Issue #21 item 15: a write error propagates as the run's error and
+    /// leaves neither the output directory, nor its temporary sibling, nor
+    /// the lock; an earlier good output is kept (control: the toy writes).
+    #[test]
+    fn a_failed_write_leaves_nothing_behind() {
+        let root = tempfile::tempdir().unwrap();
+        let out = root.path().join("o");
+        let e = run_and_write(&DiskFull, None, Some(&out), Recording::default()).unwrap_err();
+        assert!(e.to_string().contains("signals.csv"), "{e}");
+        let left: Vec<_> = std::fs::read_dir(root.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert!(left.is_empty(), "{left:?}");
+        run_and_write(&Toy, None, Some(&out), Recording::default()).unwrap();
+        let before = std::fs::read(out.join("signals.csv")).unwrap();
+        assert!(run_and_write(&DiskFull, None, Some(&out), Recording::default()).is_err());
+        assert_eq!(std::fs::read(out.join("signals.csv")).unwrap(), before);
+        let left: Vec<_> = std::fs::read_dir(root.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(left, [std::ffi::OsString::from("o")]);
     }
 
     #[test]

@@ -20,7 +20,7 @@ use keel_estimation::{EstimationError, HeadingObserver, InsGnss, InsGnssConfig};
 use keel_math::integrate::rk4_step;
 use keel_math::rotation::{rzyx, yaw3};
 use keel_math::ssa;
-use keel_math::{InvalidInput, Reason};
+use keel_math::{Entry, InvalidInput, Reason};
 use nalgebra::{Cholesky, Vector3};
 use rand::{SeedableRng, rngs::StdRng};
 use rand_distr::{Distribution, StandardNormal};
@@ -421,6 +421,68 @@ fn nees(e: &Vec9, p: &Mat9) -> f64 {
 }
 
 impl InsScenario {
+    /// The checks that involve the scenario's own keys, before anything is
+    /// built (issue #21 item 7 and its minor items): each refusal names the
+    /// key as a TOML file spells it.
+    ///
+    /// - `outage = [start, end]`: both finite, `start ≥ 0` and `end > start`
+    ///   (an empty or reversed window would print a NaN or zero summary);
+    /// - `outlier.time` finite and `≥ 0` (NaN would act as t = 0),
+    ///   `outlier.offset` finite;
+    /// - `initial_position_sigma`, `initial_velocity_sigma`, `yaw_period`
+    ///   finite and positive (a zero period made the state NaN);
+    /// - `filter.gnss_sigma` entries whose square (the GNSS covariance `R`)
+    ///   is finite;
+    /// - `speed`, the amplitudes, `roll`, `pitch` and `gnss_lever_arm`
+    ///   finite.
+    ///
+    /// # Errors
+    /// [`InsScenarioError::Input`] naming the key and entry.
+    pub fn check_keys(&self) -> Result<(), InsScenarioError> {
+        if let Some([a, b]) = self.outage {
+            InvalidInput::check_finite("outage", Entry::Index(1), a)?;
+            InvalidInput::check_finite("outage", Entry::Index(2), b)?;
+            InvalidInput::check_non_negative("outage", Entry::Index(1), a)?;
+            if b <= a {
+                let r = Reason::OutOfOpenRange { min: a, max: f64::INFINITY };
+                return Err(InvalidInput::new("outage", Entry::Index(2), b, r).into());
+            }
+        }
+        if let Some(o) = &self.outlier {
+            InvalidInput::check_non_negative("outlier.time", Entry::Whole, o.time)?;
+            for (i, x) in o.offset.iter().enumerate() {
+                InvalidInput::check_finite("outlier.offset", Entry::Index(i + 1), *x)?;
+            }
+        }
+        for (key, x) in [
+            ("initial_position_sigma", self.initial_position_sigma),
+            ("initial_velocity_sigma", self.initial_velocity_sigma),
+            ("yaw_period", self.yaw_period),
+        ] {
+            InvalidInput::check_positive(key, Entry::Whole, x)?;
+        }
+        for (i, s) in self.filter.gnss_sigma.iter().enumerate() {
+            InvalidInput::check_positive("filter.gnss_sigma", Entry::Index(i + 1), *s)?;
+            if !(s * s).is_finite() {
+                return Err(InvalidInput::new("filter.gnss_sigma", Entry::Index(i + 1), *s, Reason::Overflow).into());
+            }
+        }
+        for (key, x) in [
+            ("speed", self.speed),
+            ("surge_amplitude", self.surge_amplitude),
+            ("sway_amplitude", self.sway_amplitude),
+            ("yaw_rate_amplitude", self.yaw_rate_amplitude),
+            ("roll", self.roll),
+            ("pitch", self.pitch),
+        ] {
+            InvalidInput::check_finite(key, Entry::Whole, x)?;
+        }
+        for (i, x) in self.gnss_lever_arm.iter().enumerate() {
+            InvalidInput::check_finite("gnss_lever_arm", Entry::Index(i + 1), *x)?;
+        }
+        Ok(())
+    }
+
     /// Runs the scenario once (deterministic for a given seed), keeping
     /// every sample and epoch in memory.
     ///
@@ -449,6 +511,7 @@ impl InsScenario {
         if self.gnss_every == 0 {
             return Err(InsScenarioError::Invalid("gnss_every must be >= 1".into()));
         }
+        self.check_keys()?;
         let fc = &self.filter;
         let h = fc.h;
         let runner = Runner::new(h, self.duration)?;

@@ -25,7 +25,7 @@
 use crate::{Runner, SimError, Sink};
 use keel_control::{heading::HeadingPd, speed::SurgeSpeed};
 use keel_guidance::{ConstantBearing, GuidanceError, OffsetAim, OffsetFrame, RangeBearing, course};
-use keel_math::{integrate::rk4_step, ssa, validate::all_finite};
+use keel_math::{integrate::rk4_step, ssa};
 use keel_models::ship::{Nomoto, Surge};
 use nalgebra::{SVector, Vector2};
 use serde::{Deserialize, Serialize};
@@ -45,9 +45,40 @@ pub enum TrackingError {
     /// An autopilot refused its parameters or an input.
     #[error("autopilot: {0}")]
     Control(#[from] keel_control::ControlError),
-    /// The simulated state became non-finite at time `t` (s).
-    #[error("the simulation diverged (non-finite state) at t = {0} s")]
+    /// The simulated state became non-finite, or left [`DIVERGED`], at time
+    /// `t` (s).
+    #[error(
+        "the simulation diverged at t = {} s (the state is non-finite or beyond 1e12): \
+         the loop is unstable for these gains and this h",
+        keel_math::Short(*.0)
+    )]
     Diverged(f64),
+    /// The sample time `h` is beyond a sampled autopilot's discrete stability
+    /// bound (the payload names `h` and carries the bound as
+    /// [`keel_math::Reason::StepTooLong`]).
+    #[error("{autopilot} autopilot: {source}")]
+    Step {
+        /// `"heading"` or `"speed"`.
+        autopilot: &'static str,
+        /// The refused `h` and the bound.
+        source: keel_math::InvalidInput,
+    },
+}
+
+/// The magnitude beyond which a state entry (m, rad, rad/s, m/s) counts as
+/// diverged: no ship of this model travels 10¹² m or turns 10¹² rad, and a
+/// loop that reaches it is growing without bound while still finite.
+pub const DIVERGED: f64 = 1e12;
+
+/// [`TrackingError::Step`] for an autopilot's refused step, the error as it
+/// was otherwise.
+fn autopilot_error(autopilot: &'static str, e: keel_control::ControlError) -> TrackingError {
+    match e.invalid() {
+        Some(i) if matches!(i.reason, keel_math::Reason::StepTooLong { .. }) => {
+            TrackingError::Step { autopilot, source: *i }
+        }
+        _ => TrackingError::Control(e),
+    }
 }
 
 /// The ship's parameters (eq. (59)–(61)).
@@ -212,6 +243,36 @@ impl Default for TrackingConfig {
             initial_speed: 2.0,
             current: [0.0, 0.0],
         }
+    }
+}
+
+impl TrackingConfig {
+    /// The ship's top speed through the water (m/s) at the thrust limit:
+    /// `√(τ_max / d)`, where the quadratic drag of eq. (61) balances the
+    /// largest thrust. Infinite without a thrust limit or without drag.
+    pub fn top_speed(&self) -> f64 {
+        match self.autopilot.thrust_limit {
+            Some(t) if self.ship.drag > 0.0 => (t / self.ship.drag).sqrt(),
+            _ => f64::INFINITY,
+        }
+    }
+
+    /// Why the ship cannot catch the target, if the configuration says so:
+    /// its [`top_speed`](Self::top_speed) is not above the target's speed
+    /// over ground less the current along the target's initial course, so
+    /// the range can never close (issue #21 item 13). `None` when the
+    /// configuration allows a catch (a run may still be too short).
+    pub fn cannot_catch(&self) -> Option<String> {
+        let top = self.top_speed();
+        let along = self.current[0] * self.target.course.cos() + self.current[1] * self.target.course.sin();
+        let needed = self.target.speed - along;
+        (top <= needed).then(|| {
+            format!(
+                "the thrust limit {} N holds the ship to {top:.2} m/s through the water (√(thrust_limit / drag)), \
+                 not above the {needed:.2} m/s it needs to gain on the target",
+                keel_math::Short(self.autopilot.thrust_limit.unwrap_or(f64::INFINITY))
+            )
+        })
     }
 }
 
@@ -442,11 +503,12 @@ pub fn simulate_into(
     let surge = Surge::new(cfg.ship.mass, cfg.ship.drag).map_err(|e| model(&e))?;
     let ap = &cfg.autopilot;
     let mut heading = HeadingPd::new(cfg.ship.nomoto_t, cfg.ship.nomoto_k, ap.heading_omega, ap.heading_zeta, h)
-        .map_err(|e| ctrl(&e))?;
+        .map_err(|e| autopilot_error("heading", e))?;
     if let Some(l) = ap.rudder_limit {
         heading = heading.with_rudder_limit(l).map_err(|e| ctrl(&e))?;
     }
-    let mut speed = SurgeSpeed::new(cfg.ship.mass, cfg.ship.drag, ap.speed_lambda, h).map_err(|e| ctrl(&e))?;
+    let mut speed =
+        SurgeSpeed::new(cfg.ship.mass, cfg.ship.drag, ap.speed_lambda, h).map_err(|e| autopilot_error("speed", e))?;
     if let Some(l) = ap.thrust_limit {
         speed = speed.with_limit(l).map_err(|e| ctrl(&e))?;
     }
@@ -461,7 +523,7 @@ pub fn simulate_into(
         cfg.initial_speed,
     );
     let x_end = runner.try_run(x0, |k, t, x| -> Result<(), TrackingError> {
-        if !all_finite(x.as_slice()) {
+        if !x.iter().all(|v| v.abs() < DIVERGED) {
             return Err(TrackingError::Diverged(t));
         }
         let p = Vector2::new(x[0], x[1]);
@@ -516,7 +578,7 @@ pub fn simulate_into(
         Ok(())
     })?;
     let t_end = runner.duration();
-    if !all_finite(x_end.as_slice()) {
+    if !x_end.iter().all(|v| v.abs() < DIVERGED) {
         return Err(TrackingError::Diverged(t_end));
     }
     Ok(summarize(cfg, &tally, runner.steps(), &x_end, t_end, v_c))

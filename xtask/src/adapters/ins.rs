@@ -108,7 +108,11 @@ impl Scenario for Ins {
         sc.run_into(&mut sinks, &mut epochs).map_err(|e| match e {
             InsScenarioError::Input(i) => {
                 let file = config.cloned().unwrap_or_else(|| ConfigFile::from_text("defaults", ""));
-                Error::Config(file.invalid(i.input, format!("{} {}", keel_math::Short(i.value), i.reason)))
+                let problem = match i.entry {
+                    keel_math::Entry::Whole => format!("{} {}", keel_math::Short(i.value), i.reason),
+                    _ => i.to_string(),
+                };
+                Error::Config(file.invalid(i.input, problem))
             }
             e => Error::run("ins", e),
         })?;

@@ -7,7 +7,7 @@ use crate::error::Error;
 use crate::plot::{Figure, MarkerShape};
 use crate::progress::Progress;
 use crate::scenario::{FIGURE_SAMPLES, Recording, Scenario, ScenarioOutput};
-use keel_sim::tracking::{TrackingConfig, TrackingSample, configured_law, simulate_into};
+use keel_sim::tracking::{TrackingConfig, TrackingError, TrackingSample, configured_law, simulate_into};
 use keel_sim::{CsvSink, Decimated};
 use std::io::Write;
 
@@ -36,7 +36,27 @@ impl Scenario for Tracking {
         let csv = CsvSink::new::<TrackingSample>(csv, (), recording.every).map_err(|e| run_error(&e))?;
         let mut sinks = (csv, Decimated::<TrackingSample>::new(FIGURE_SAMPLES));
         let law = configured_law(&cfg.guidance).map_err(|e| run_error(&e))?;
-        let summary = simulate_into(&cfg, law, &mut sinks).map_err(|e| run_error(&e))?;
+        let summary = simulate_into(&cfg, law, &mut sinks).map_err(|e| match e {
+            // A step beyond an autopilot's stability bound is the config's `h`.
+            TrackingError::Step { autopilot, source } => {
+                let file = config.cloned().unwrap_or_else(|| ConfigFile::from_text("defaults", ""));
+                let lambda = match autopilot {
+                    "speed" => {
+                        format!(", 2/speed_lambda with speed_lambda = {}", keel_math::Short(cfg.autopilot.speed_lambda))
+                    }
+                    _ => String::new(),
+                };
+                Error::Config(file.invalid(
+                    "h",
+                    format!(
+                        "{} {} (the {autopilot} autopilot's sampled loop{lambda})",
+                        keel_math::Short(source.value),
+                        source.reason
+                    ),
+                ))
+            }
+            e => run_error(&e),
+        })?;
         let s = sinks.1.samples();
         let mut track = Figure::track("tracks", "Ship and target tracks", "East y [m]", "North x [m]")
             .line("ship", series(s, |s| s.y), series(s, |s| s.x))
@@ -60,7 +80,19 @@ impl Scenario for Tracking {
         let speed = Figure::time("speed", "Surge speed and its command", "time [s]", "speed [m/s]")
             .line("u", t.clone(), series(s, |s| s.u))
             .line("u_d", t, series(s, |s| s.u_d));
-        Ok(ScenarioOutput::default()
+        let mut out = ScenarioOutput::default();
+        if summary.time_within_10m.is_none() {
+            let why = cfg.cannot_catch().unwrap_or_else(|| {
+                "the ship can outrun the target, so the run may be too short (duration) or the approach too slow \
+                 (guidance.u_a_max, guidance.delta)"
+                    .into()
+            });
+            out = out.note(format!(
+                "the target was not reached: the range ends at {:.1} m, not within 10 m; {why}",
+                summary.final_range
+            ));
+        }
+        Ok(out
             .figure(track)
             .figure(range)
             .figure(heading)

@@ -1,0 +1,186 @@
+//! Output directories written whole or not at all (issue #21 items 14–18).
+//!
+//! [`Staged::begin`] takes a lock file beside the directory (`<out>.lock`,
+//! created exclusively, holding the pid), then creates the temporary sibling
+//! `.<name>.tmp-<pid>` everything is written into — so an unwritable `--out`
+//! is reported before any simulation. [`Staged::commit`] renames it into
+//! place; dropping a `Staged` that was not committed (an error, a full disk,
+//! SIGINT) removes the temporary directory, and the lock goes either way.
+//!
+//! SIGINT sets a flag ([`catch_sigint`]) that the write phases poll: CSV
+//! output goes through [`Interruptible`], which fails the next write once
+//! the flag is set, and the checks and figures test [`interrupted`] between
+//! items. A second SIGINT terminates at once (exit 130).
+
+use crate::error::Error;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+static SIGINT: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
+
+/// Installs the SIGINT handling: the first SIGINT sets the flag that
+/// [`interrupted`] reads, a second one exits with status 130 straight away.
+/// Without it (tests, or if registering fails) SIGINT keeps its default.
+pub fn catch_sigint() {
+    let flag = SIGINT.get_or_init(|| Arc::new(AtomicBool::new(false)));
+    // Order matters: the conditional shutdown sees the flag before this
+    // SIGINT sets it, so only a second SIGINT exits.
+    let _ = signal_hook::flag::register_conditional_shutdown(signal_hook::consts::SIGINT, 130, Arc::clone(flag));
+    let _ = signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(flag));
+}
+
+/// Whether SIGINT has arrived since [`catch_sigint`].
+pub fn interrupted() -> bool {
+    SIGINT.get().is_some_and(|f| f.load(Ordering::Relaxed))
+}
+
+/// [`Error::Interrupted`] if SIGINT has arrived.
+///
+/// # Errors
+/// As above.
+pub fn check_interrupt() -> Result<(), Error> {
+    if interrupted() { Err(Error::Interrupted) } else { Ok(()) }
+}
+
+/// A writer that fails every write once SIGINT has arrived, so a streaming
+/// run stops at its next row.
+pub struct Interruptible<W>(pub W);
+
+impl<W: Write> Write for Interruptible<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if interrupted() {
+            // Not ErrorKind::Interrupted: write_all would retry that forever.
+            return Err(std::io::Error::other("interrupted by SIGINT"));
+        }
+        self.0.write(buf)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.0.flush()
+    }
+}
+
+/// An output directory being written: locked, staged in a temporary
+/// sibling, renamed into place by [`commit`](Self::commit).
+#[derive(Debug)]
+pub struct Staged {
+    dir: PathBuf,
+    tmp: PathBuf,
+    lock: PathBuf,
+    committed: bool,
+}
+
+/// `dir` with `suffix` appended to its file name, as a sibling (`out` → `out.lock`).
+fn sibling(dir: &Path, prefix: &str, suffix: &str) -> PathBuf {
+    let stem = dir.file_name().map_or_else(|| "out".to_string(), |n| n.to_string_lossy().into_owned());
+    dir.with_file_name(format!("{prefix}{stem}{suffix}"))
+}
+
+/// Whether the process `pid` is still running (Linux: `/proc/<pid>`; true
+/// elsewhere, so a lock is never taken over blindly).
+fn alive(pid: u32) -> bool {
+    if Path::new("/proc/self").exists() { Path::new(&format!("/proc/{pid}")).exists() } else { true }
+}
+
+impl Staged {
+    /// Locks `dir` and creates its temporary sibling.
+    ///
+    /// # Errors
+    /// [`Error::Locked`] if another running process holds `<dir>.lock` (a
+    /// lock whose process is gone is taken over); [`Error::Io`] naming `dir`
+    /// if its parent cannot be written.
+    pub fn begin(dir: &Path) -> Result<Self, Error> {
+        let lock = sibling(dir, "", ".lock");
+        if let Some(parent) = dir.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent).map_err(|e| Error::io(dir, e))?;
+        }
+        let take = |lock: &Path| {
+            std::fs::OpenOptions::new().write(true).create_new(true).open(lock).and_then(|mut f| {
+                writeln!(f, "{}", std::process::id())?;
+                f.sync_all()
+            })
+        };
+        if let Err(e) = take(&lock) {
+            if e.kind() != std::io::ErrorKind::AlreadyExists {
+                return Err(Error::io(dir, e));
+            }
+            let holder = std::fs::read_to_string(&lock).ok().and_then(|s| s.trim().parse::<u32>().ok());
+            match holder {
+                Some(pid) if !alive(pid) => {
+                    let _ = std::fs::remove_file(&lock);
+                    take(&lock).map_err(|_| Error::Locked { lock: lock.clone(), holder })?;
+                }
+                _ => return Err(Error::Locked { lock, holder }),
+            }
+        }
+        let tmp = sibling(dir, ".", &format!(".tmp-{}", std::process::id()));
+        let staged = Self { dir: dir.to_path_buf(), tmp, lock, committed: false };
+        let _ = std::fs::remove_dir_all(&staged.tmp);
+        std::fs::create_dir_all(&staged.tmp).map_err(|e| Error::io(dir, e))?;
+        Ok(staged)
+    }
+
+    /// The temporary directory to write into.
+    pub fn tmp(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// `path` inside the temporary directory, as it will be after the rename.
+    pub fn rebase(&self, path: &Path) -> PathBuf {
+        path.strip_prefix(&self.tmp).map_or_else(|_| path.to_path_buf(), |rest| self.dir.join(rest))
+    }
+
+    /// Renames the temporary directory into place (the previous contents of
+    /// `dir`, if any, are removed), unless SIGINT arrived first.
+    ///
+    /// # Errors
+    /// [`Error::Interrupted`], or [`Error::Io`] if a rename fails.
+    pub fn commit(mut self) -> Result<PathBuf, Error> {
+        check_interrupt()?;
+        let old = sibling(&self.dir, ".", &format!(".old-{}", std::process::id()));
+        if self.dir.exists() {
+            std::fs::rename(&self.dir, &old).map_err(|e| Error::io(&self.dir, e))?;
+        }
+        if let Err(e) = std::fs::rename(&self.tmp, &self.dir) {
+            let _ = std::fs::rename(&old, &self.dir);
+            return Err(Error::io(&self.dir, e));
+        }
+        self.committed = true;
+        let _ = std::fs::remove_dir_all(&old);
+        Ok(self.dir.clone())
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_dir_all(&self.tmp);
+        }
+        let _ = std::fs::remove_file(&self.lock);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_held_lock_is_refused_and_released_on_drop() {
+        let root = tempfile::tempdir().unwrap();
+        let out = root.path().join("o");
+        let a = Staged::begin(&out).unwrap();
+        assert!(root.path().join("o.lock").is_file() && a.tmp().is_dir());
+        let e = Staged::begin(&out).unwrap_err();
+        assert!(matches!(e, Error::Locked { holder: Some(p), .. } if p == std::process::id()), "{e}");
+        let tmp = a.tmp().to_path_buf();
+        drop(a);
+        assert!(!tmp.exists() && !root.path().join("o.lock").exists() && !out.exists());
+        // A lock left by a process that is gone is taken over.
+        std::fs::write(root.path().join("o.lock"), "4294967\n").unwrap();
+        let b = Staged::begin(&out).unwrap();
+        std::fs::write(b.tmp().join("x"), "1").unwrap();
+        assert_eq!(b.commit().unwrap(), out);
+        assert!(out.join("x").is_file() && !root.path().join("o.lock").exists());
+    }
+}
