@@ -1,4 +1,5 @@
 use crate::SimError;
+use keel_math::Short;
 
 /// A fixed-step runner: calls a step closure `steps` times at times
 /// `t_k = k h` (s), `k = 0 … steps−1`, on a state it owns, and returns the
@@ -18,14 +19,19 @@ impl Runner {
     /// step count fits in memory-sized integers.
     pub fn new(h: f64, duration: f64) -> Result<Self, SimError> {
         if !(h.is_finite() && h > 0.0) {
-            return Err(SimError::Timing(format!("sample time h = {h} s must be finite and positive")));
+            return Err(SimError::Timing(format!("sample time h = {} s must be finite and positive", Short(h))));
         }
         if !(duration.is_finite() && duration >= 0.0) {
-            return Err(SimError::Timing(format!("duration = {duration} s must be finite and non-negative")));
+            return Err(SimError::Timing(format!("duration = {} s must be finite and non-negative", Short(duration))));
         }
         let n = (duration / h).round();
         if n > 1e12 {
-            return Err(SimError::Timing(format!("{n} steps is too many")));
+            return Err(SimError::Timing(format!(
+                "duration / h = {} / {} = {} steps is too many (at most 1e12)",
+                Short(duration),
+                Short(h),
+                Short(n)
+            )));
         }
         Ok(Self { h, steps: n as usize })
     }
@@ -36,7 +42,7 @@ impl Runner {
     /// [`SimError::Timing`] unless `h` is finite and positive.
     pub fn from_steps(h: f64, steps: usize) -> Result<Self, SimError> {
         if !(h.is_finite() && h > 0.0) {
-            return Err(SimError::Timing(format!("sample time h = {h} s must be finite and positive")));
+            return Err(SimError::Timing(format!("sample time h = {} s must be finite and positive", Short(h))));
         }
         Ok(Self { h, steps })
     }
@@ -104,6 +110,17 @@ mod tests {
         let t = runner.duration();
         let exact = (-z * w * t).exp() * ((wd * t).cos() + z * w / wd * (wd * t).sin());
         assert!((x[0] - exact).abs() < 1e-8, "{} vs {exact}", x[0]);
+    }
+
+    /// Issue #21 minor item: numbers in timing messages are short.
+    #[test]
+    fn timing_messages_print_short_numbers() {
+        let e = Runner::new(5e-300, 1e20).unwrap_err().to_string();
+        assert!(e.ends_with("duration / h = 1.000e20 / 5.000e-300 = inf steps is too many (at most 1e12)"), "{e}");
+        let e = Runner::new(1e-3, 1e300).unwrap_err().to_string();
+        assert!(e.ends_with("duration / h = 1.000e300 / 0.001 = 1.000e303 steps is too many (at most 1e12)"), "{e}");
+        let e = Runner::new(-5e-324, 1.0).unwrap_err().to_string();
+        assert!(e.contains("h = -4.941e-324 s"), "{e}");
     }
 
     #[test]
