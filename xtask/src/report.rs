@@ -96,6 +96,8 @@ pub enum Outcome {
         figures: Vec<ShownFigure>,
         /// Its CSV files, relative to the report directory.
         csv: Vec<String>,
+        /// Its notes (a goal missed, and why), one sentence each.
+        notes: Vec<String>,
     },
 }
 
@@ -158,7 +160,7 @@ fn run_scenario(s: &dyn Scenario, root: &Path) -> Section {
             .iter()
             .map(|p| rel.join(p.file_name().map(PathBuf::from).unwrap_or_default()).display().to_string())
             .collect();
-        Ok(Outcome::Ran { summary: out.summary, figures, csv })
+        Ok(Outcome::Ran { summary: out.summary, figures, csv, notes: out.notes })
     });
     section(shown.unwrap_or_else(|e| Outcome::Failed(e.to_string())))
 }
@@ -421,7 +423,10 @@ pub fn to_html(cards: &[CheckCard], sections: &[Section]) -> String {
             Outcome::Failed(e) => {
                 let _ = writeln!(h, "<p>{} {}</p>", badge(Verdict::Fails), esc(e));
             }
-            Outcome::Ran { summary, figures, csv } => {
+            Outcome::Ran { summary, figures, csv, notes } => {
+                for n in notes {
+                    let _ = writeln!(h, "<p><b>Note:</b> {}</p>", esc(n));
+                }
                 if !summary.is_empty() {
                     let _ =
                         writeln!(h, "<div class=\"tw\"><table><tr><th>Summary</th><th>value</th><th>unit</th></tr>");
@@ -509,7 +514,10 @@ pub fn to_markdown(cards: &[CheckCard], sections: &[Section]) -> String {
             Outcome::Failed(e) => {
                 let _ = writeln!(m, "**fails:** {e}\n");
             }
-            Outcome::Ran { summary, figures, csv } => {
+            Outcome::Ran { summary, figures, csv, notes } => {
+                for n in notes {
+                    let _ = writeln!(m, "**Note:** {n}\n");
+                }
                 if !summary.is_empty() {
                     let _ = writeln!(m, "| Summary | Value | Unit |\n|---|---|---|");
                     for x in summary {

@@ -122,8 +122,12 @@ impl HeadingPd {
         let (kp, kd) = pd_gains(t, k, omega0, zeta)?;
         positive("h", Entry::Whole, h)?;
         if sampled_radius(t, k, kp, kd, h) >= 1.0 {
+            // A radius that rounds to 1 at a step far below the bound (h of
+            // 1e-17 s, where Φ rounds to I) is rounding, not instability.
             let max = max_step(t, k, omega0, zeta)?;
-            return Err(InvalidInput::scalar("h", h, Reason::StepTooLong { max }).into());
+            if h >= max {
+                return Err(InvalidInput::scalar("h", h, Reason::StepTooLong { max }).into());
+            }
         }
         Ok(Self { kp, kd, ki: 0.0, h, delta_max: f64::INFINITY, z: 0.0 })
     }
