@@ -598,8 +598,11 @@ macro_rules! ok_finite_or_unchanged {
             }
             Err(e) => {
                 let reason = e.invalid().map(|i| i.reason);
+                // A finite but huge heading is refused as beyond keel_math::angle::MAX_ANGLE (issue #21 item 9).
+                let beyond =
+                    Some(Reason::OutOfRange { min: -keel_math::angle::MAX_ANGLE, max: keel_math::angle::MAX_ANGLE });
                 let expected = if $input_bad { Some(Reason::NotFinite) } else { Some(Reason::Overflow) };
-                prop_assert_eq!(reason, expected, "{}", e);
+                prop_assert!(reason == expected || (!$input_bad && reason == beyond), "{}", e);
                 prop_assert_eq!(&$obj, &$before, "state changed by a refused update ({})", e);
             }
         }
