@@ -328,7 +328,7 @@ pub fn report_section(root: &Path) -> Section {
                 });
             }
         }
-        Ok(Outcome::Ran { summary, figures: shown, csv: csv_files })
+        Ok(Outcome::Ran { summary, figures: shown, csv: csv_files, notes: Vec::new() })
     })();
     Section { name: "capability".into(), about, outcome: outcome.unwrap_or_else(|e| Outcome::Failed(e.to_string())) }
 }
@@ -607,7 +607,7 @@ mod tests {
     fn the_report_section_writes_the_default_rose_and_summarises_every_case() {
         let dir = tempfile::tempdir().unwrap();
         let section = report_section(dir.path());
-        let Outcome::Ran { summary, figures, csv } = section.outcome else {
+        let Outcome::Ran { summary, figures, csv, .. } = section.outcome else {
             panic!("capability section did not run: {:?}", section.outcome);
         };
         assert_eq!(figures.len(), 2, "rose and utilisation");

@@ -95,6 +95,8 @@ pub enum Outcome {
         figures: Vec<ShownFigure>,
         /// Its CSV files, relative to the report directory.
         csv: Vec<String>,
+        /// Its notes (a goal missed, and why), one sentence each.
+        notes: Vec<String>,
     },
 }
 
@@ -129,6 +131,7 @@ pub fn run_checks() -> Result<Vec<Report>, Error> {
     let progress = Progress::new("checks", all.len() as u64);
     let mut reports = Vec::with_capacity(all.len());
     for c in &all {
+        crate::output::check_interrupt()?;
         progress.set_message(c.id);
         reports.extend(checks::run_all(Some(c.id)).map_err(Error::Checks)?);
         progress.inc(1);
@@ -153,7 +156,7 @@ fn run_scenario(s: &dyn Scenario, root: &Path) -> Section {
             .iter()
             .map(|p| rel.join(p.file_name().map(PathBuf::from).unwrap_or_default()).display().to_string())
             .collect();
-        Ok(Outcome::Ran { summary: out.summary, figures, csv })
+        Ok(Outcome::Ran { summary: out.summary, figures, csv, notes: out.notes })
     });
     section(shown.unwrap_or_else(|e| Outcome::Failed(e.to_string())))
 }
@@ -163,16 +166,28 @@ fn run_scenario(s: &dyn Scenario, root: &Path) -> Section {
 /// # Errors
 /// [`Error::Checks`] if the checks cannot run, [`Error::Io`] if a file cannot be written.
 pub fn report(out: Option<&Path>) -> Result<Written, Error> {
-    let dir = out.map_or_else(|| Path::new("out").join("report"), Path::to_path_buf);
-    std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+    let final_dir = out.map_or_else(|| Path::new("out").join("report"), Path::to_path_buf);
+    // Written whole or not at all, as `sim` is: into a locked temporary
+    // sibling (created first, so an unwritable `--out` is reported at once),
+    // renamed into place at the end; an error or SIGINT removes it.
+    let staged = crate::output::Staged::begin(&final_dir)?;
+    let dir = staged.tmp().to_path_buf();
     let reports = run_checks()?;
     let cards: Vec<CheckCard> = reports.clone().into_par_iter().map(|r| CheckCard::render(r, &dir)).collect();
-    let mut sections: Vec<Section> = scenario::registry().iter().map(|s| run_scenario(*s, &dir)).collect();
+    crate::output::check_interrupt()?;
+    let mut sections = Vec::new();
+    for s in scenario::registry() {
+        sections.push(run_scenario(*s, &dir));
+        crate::output::check_interrupt()?;
+    }
     sections.push(crate::capability::report_section(&dir));
-    let html = dir.join("report.html");
-    let markdown = dir.join("report.md");
-    std::fs::write(&html, to_html(&cards, &sections)).map_err(|e| Error::io(&html, e))?;
-    std::fs::write(&markdown, to_markdown(&cards, &sections)).map_err(|e| Error::io(&markdown, e))?;
+    crate::output::check_interrupt()?;
+    for (name, text) in [("report.html", to_html(&cards, &sections)), ("report.md", to_markdown(&cards, &sections))] {
+        let path = dir.join(name);
+        std::fs::write(&path, text).map_err(|e| Error::io(&final_dir.join(name), e))?;
+    }
+    staged.commit()?;
+    let (html, markdown) = (final_dir.join("report.html"), final_dir.join("report.md"));
     for c in cards.iter().filter(|c| c.figure_error.is_some()) {
         println!("check {}: figure not drawn: {}", c.report.id, c.figure_error.as_deref().unwrap_or_default());
     }
@@ -402,7 +417,10 @@ pub fn to_html(cards: &[CheckCard], sections: &[Section]) -> String {
             Outcome::Failed(e) => {
                 let _ = writeln!(h, "<p>{} {}</p>", badge(Verdict::Fails), esc(e));
             }
-            Outcome::Ran { summary, figures, csv } => {
+            Outcome::Ran { summary, figures, csv, notes } => {
+                for n in notes {
+                    let _ = writeln!(h, "<p><b>Note:</b> {}</p>", esc(n));
+                }
                 if !summary.is_empty() {
                     let _ =
                         writeln!(h, "<div class=\"tw\"><table><tr><th>Summary</th><th>value</th><th>unit</th></tr>");
@@ -487,7 +505,10 @@ pub fn to_markdown(cards: &[CheckCard], sections: &[Section]) -> String {
             Outcome::Failed(e) => {
                 let _ = writeln!(m, "**fails:** {e}\n");
             }
-            Outcome::Ran { summary, figures, csv } => {
+            Outcome::Ran { summary, figures, csv, notes } => {
+                for n in notes {
+                    let _ = writeln!(m, "**Note:** {n}\n");
+                }
                 if !summary.is_empty() {
                     let _ = writeln!(m, "| Summary | Value | Unit |\n|---|---|---|");
                     for x in summary {

@@ -248,6 +248,9 @@ impl ThrusterConfig {
         if !(self.h.is_finite() && self.h > 0.0) {
             return Err(config_error("h", format!("must be a positive sample time in s, got {}", self.h)));
         }
+        // The rig integrated with `integrator` must be stable at `h` (issue #21
+        // item 8): beyond the bound the run diverges with a wrong summary.
+        rig.check_step(self.integrator, self.h).map_err(|e| config_error("h", e.to_string()))?;
         if !(self.duration.is_finite() && self.duration >= self.h) {
             return Err(config_error("duration", format!("must be at least h = {} s, got {}", self.h, self.duration)));
         }
