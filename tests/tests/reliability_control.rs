@@ -343,7 +343,7 @@ proptest! {
         which in 0usize..5,
     ) {
         let typed = |e: &ControlError| {
-            e.invalid().is_some_and(|i| matches!(i.reason, Reason::Overflow | Reason::UnstableStep { .. } | Reason::NotPositive))
+            e.invalid().is_some_and(|i| matches!(i.reason, Reason::Overflow | Reason::UnstableStep { .. } | Reason::StepTooLong { .. } | Reason::NotPositive))
         };
         let mut p = [50.0, 0.1, 0.05, 0.8, 0.1];
         p[which] = v;

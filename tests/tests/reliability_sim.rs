@@ -67,7 +67,12 @@ const INS_CASES: &[ScenarioCase] = &[
     ),
     ("filter h", |s, v| s.filter.h = v, |e, _| timing(e, "sample time h")),
     ("filter T_b", |s, v| s.filter.t_b = v, |e, _| estimation(e, "T_b", Entry::Whole)),
-    ("gnss_sigma(2)", |s, v| s.filter.gnss_sigma[1] = v, |e, _| estimation(e, "gnss_sigma", Entry::Index(2))),
+    // Refused by the scenario's own key check (issue #21 item 7), before the filter sees it.
+    (
+        "gnss_sigma(2)",
+        |s, v| s.filter.gnss_sigma[1] = v,
+        |e, _| matches!(e, InsScenarioError::Input(i) if names(Some(i), "filter.gnss_sigma", Entry::Index(2), &Reason::NotPositive).is_ok()),
+    ),
     ("observer K1", |s, v| s.observer_gains[0] = v, |e, _| estimation(e, "K1", Entry::Whole)),
 ];
 

@@ -420,7 +420,7 @@ pub(crate) mod tests {
         assert!(find("nope").is_none());
         let e = sim("nope", None, Some(Path::new("/nonexistent")), Recording::default()).unwrap_err();
         assert!(
-            matches!(&e, Error::UnknownScenario { name, known } if name == "nope" && known == "dp, ins, tracking"),
+            matches!(&e, Error::UnknownScenario { name, known } if name == "nope" && known == "dp, ins, tracking, ins3d"),
             "{e}"
         );
     }

@@ -40,7 +40,7 @@
 use crate::constrained::Constrained;
 use crate::error::check_demand;
 use crate::pinv::{AzimuthCommands, check_weights};
-use crate::qcqp::{HalfPlane, POWER_EPS, Qcqp};
+use crate::qcqp::{HalfPlane, POWER_EPS, Qcqp, QcqpSolution};
 use crate::{AllocationError, MAX_THRUSTERS};
 use keel_math::angle::Direction;
 use keel_math::{Entry, InvalidInput, Reason};
@@ -182,6 +182,10 @@ pub struct RateAwareSolution {
     pub power_limit_raised: bool,
     /// Interior-point iterations.
     pub iterations: u32,
+    /// False when the interior-point method stalled and the commands are its
+    /// strictly feasible starting point (every constraint still holds, and
+    /// `slack` reports what was not met).
+    pub converged: bool,
 }
 
 /// Where one thruster may go this sample.
@@ -476,8 +480,9 @@ impl RateAware {
     /// what the thrusters can reach, and advances the state to the commands.
     /// Any finite demand gets an answer, the unmet part in the slack (a
     /// demand beyond reach is clipped exactly as in [`Constrained::solve`]).
-    /// Errors: a non-finite demand, or the iteration not converging
-    /// ([`AllocationError::NotConverged`]); the state is then unchanged.
+    /// If the iteration stalls, the commands are its strictly feasible start
+    /// and [`RateAwareSolution::converged`] is false. Errors: a non-finite
+    /// demand ([`AllocationError::Invalid`]); the state is then unchanged.
     pub fn solve(&mut self, tau3: &Vector3<f64>) -> Result<RateAwareSolution, AllocationError> {
         check_demand(tau3)?;
         let len = self.layout.len();
@@ -569,7 +574,15 @@ impl RateAware {
             }
         }
         q.b -= fixed_force;
-        let sol = q.solve(&start).ok_or(AllocationError::NotConverged { demand: *tau3 })?;
+        // A DP loop must get an answer every sample. If the interior-point
+        // method stalls (a few random demands in the proptests do), the
+        // starting point is strictly inside every rate, sector and power
+        // constraint, so it is commanded, the rest of the demand is reported
+        // unmet in `slack`, and `converged` says so.
+        let (sol, converged) = match q.solve(&start) {
+            Some(sol) => (sol, true),
+            None => (QcqpSolution { f: start, nu: Vector3::zeros(), iterations: 0 }, false),
+        };
 
         // Commands: reachable by construction, made exact against rounding.
         // The rate-free optimum, once, if some azimuth's thrust is too low
@@ -631,6 +644,7 @@ impl RateAware {
             power,
             power_limit_raised,
             iterations: sol.iterations,
+            converged,
         })
     }
 

@@ -91,16 +91,28 @@ pub struct Failures(pub Vec<Failure>);
 
 impl<'de> serde::Deserialize<'de> for Failures {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        #[derive(serde::Deserialize)]
-        #[serde(untagged)]
-        enum OneOrMany {
-            One(Failure),
-            Many(Vec<Failure>),
+        // One table (`[failure]`) or an array of them (`[[failure]]`). A
+        // visitor rather than an untagged enum, so an error inside a table
+        // (an unknown key, a wrong type) reaches the user as itself.
+        struct OneOrMany;
+        impl<'de> serde::de::Visitor<'de> for OneOrMany {
+            type Value = Failures;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a failure table `{ time, thruster }` or an array of them")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<Failures, A::Error> {
+                let one =
+                    <Failure as serde::Deserialize>::deserialize(serde::de::value::MapAccessDeserializer::new(map))?;
+                Ok(Failures(vec![one]))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, seq: A) -> Result<Failures, A::Error> {
+                let many = <Vec<Failure> as serde::Deserialize>::deserialize(
+                    serde::de::value::SeqAccessDeserializer::new(seq),
+                )?;
+                Ok(Failures(many))
+            }
         }
-        Ok(match OneOrMany::deserialize(d)? {
-            OneOrMany::One(f) => Failures(vec![f]),
-            OneOrMany::Many(v) => Failures(v),
-        })
+        d.deserialize_any(OneOrMany)
     }
 }
 
