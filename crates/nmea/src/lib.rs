@@ -27,7 +27,7 @@
 //! assert!(parse("$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*48").is_err());
 //! ```
 //!
-//! [`write`] does the reverse for `GGA`, `VTG`, `HDT`, `THS` and `ZDA`
+//! [`write`](mod@write) does the reverse for `GGA`, `VTG`, `HDT`, `THS` and `ZDA`
 //! (a simulator's sensors, a test's fixtures): the reader's structs in,
 //! checksummed text out, at a stated resolution.
 //!

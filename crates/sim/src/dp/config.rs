@@ -173,7 +173,7 @@ pub struct ThrusterConfig {
     pub setpoints: Vec<SetpointChange>,
     /// Thruster failures (`[failure]` or `[[failure]]`).
     pub failure: Failures,
-    /// Wind, waves and current (DP in weather); see [`WeatherConfig`].
+    /// Wind, waves and current (DP in weather); see [`EnvironmentConfig`].
     /// Absent with `observer` and `sensors` absent: the calm-water loop.
     pub environment: Option<EnvironmentConfig>,
     /// The wave-filtering observer between the sensors and the controller.

@@ -11,7 +11,7 @@
 //! `M = z_t X`.
 //!
 //! [`ThrusterDp`] closes the same loop through the rig's four azimuths with
-//! keel-allocation's [`ThrusterDrive`]: the demanded `τ₃` is allocated
+//! keel-allocation's [`ThrusterDrive`](keel_allocation::ThrusterDrive): the demanded `τ₃` is allocated
 //! (pseudo-inverse, eq. (55)–(56), or the constrained allocator), the
 //! revolutions `n_i` and angles `α_i` pass through each thruster's lag and
 //! rate limits, and the 6-DOF force is rebuilt as `Σ [F_i; r_i × F_i]`
@@ -20,7 +20,7 @@
 //!
 //! Both loops are configured by the one [`ThrusterConfig`] (what
 //! `cargo xtask sim dp` parses); each step yields a typed sample
-//! ([`PointSample`], [`ThrusterSample`]) handed to a [`Sink`], and both
+//! ([`PointSample`], [`ThrusterSample`]) handed to a [`Sink`](crate::Sink), and both
 //! summarize with the same [`DpMetrics`].
 
 mod config;
