@@ -21,6 +21,8 @@
 
 use crate::error::{ControlError, limit, no_overflow, positive};
 use keel_math::angle::check_angle;
+#[cfg(not(feature = "std"))]
+use keel_math::float::FloatExt as _;
 use keel_math::{Entry, InvalidInput, Reason, sat, ssa};
 
 /// Heading PD gains from the Nomoto model: returns `(Kp, Kd)` (rad/rad,
