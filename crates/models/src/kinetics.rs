@@ -128,13 +128,7 @@ impl CurrentKinetics {
         tau: &Vector6<f64>,
         current_n: &Vector3<f64>,
     ) -> Result<SVector<f64, 12>, ModelError> {
-        let eta = x.fixed_rows::<6>(0).into_owned();
-        let nu = x.fixed_rows::<6>(6).into_owned();
-        let (eta_dot, nu_dot) = self.derivative(&eta, &nu, tau, current_n)?;
-        let mut xd = SVector::<f64, 12>::zeros();
-        xd.fixed_rows_mut::<6>(0).copy_from(&eta_dot);
-        xd.fixed_rows_mut::<6>(6).copy_from(&nu_dot);
-        Ok(xd)
+        crate::rig::stacked(x, |eta, nu| self.derivative(eta, nu, tau, current_n))
     }
 }
 

@@ -490,13 +490,7 @@ impl Rig {
         tau: &Vector6<f64>,
         current_n: &Vector3<f64>,
     ) -> Result<SVector<f64, 12>, ModelError> {
-        let eta = x.fixed_rows::<6>(0).into_owned();
-        let nu = x.fixed_rows::<6>(6).into_owned();
-        let (eta_dot, nu_dot) = self.derivative(&eta, &nu, tau, current_n)?;
-        let mut xd = SVector::<f64, 12>::zeros();
-        xd.fixed_rows_mut::<6>(0).copy_from(&eta_dot);
-        xd.fixed_rows_mut::<6>(6).copy_from(&nu_dot);
-        Ok(xd)
+        stacked(x, |eta, nu| self.derivative(eta, nu, tau, current_n))
     }
 
     /// The linearization of eq. (33)–(34) about rest at zero attitude
@@ -597,6 +591,24 @@ fn mode_max_step(method: Method, re: f64, im: f64) -> f64 {
         if grows(mid) { hi = mid } else { lo = mid }
     }
     lo / size
+}
+
+/// A split derivative `(η, ν) ↦ (η̇, ν̇)` applied to the stacked 12-state
+/// `x = [η; ν]`, returning `ẋ = [η̇; ν̇]` (the shape keel-math's integrators
+/// step); shared by [`Rig::state_derivative`] and
+/// [`CurrentKinetics::state_derivative`](crate::kinetics::CurrentKinetics::state_derivative).
+#[inline]
+pub(crate) fn stacked<E>(
+    x: &SVector<f64, 12>,
+    f: impl FnOnce(&Vector6<f64>, &Vector6<f64>) -> Result<(Vector6<f64>, Vector6<f64>), E>,
+) -> Result<SVector<f64, 12>, E> {
+    let eta = x.fixed_rows::<6>(0).into_owned();
+    let nu = x.fixed_rows::<6>(6).into_owned();
+    let (eta_dot, nu_dot) = f(&eta, &nu)?;
+    let mut xd = SVector::<f64, 12>::zeros();
+    xd.fixed_rows_mut::<6>(0).copy_from(&eta_dot);
+    xd.fixed_rows_mut::<6>(6).copy_from(&nu_dot);
+    Ok(xd)
 }
 
 #[cfg(test)]

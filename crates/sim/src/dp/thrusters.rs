@@ -191,6 +191,35 @@ crate::sample! {
     }
 }
 
+impl RigSample {
+    /// The rig part of the sample at the end of `lp`'s last step.
+    pub(super) fn of(lp: &ThrusterDp) -> Self {
+        let x = *lp.state();
+        let (sp, d, tau) = (*lp.setpoint(), *lp.eta_d(), *lp.tau3());
+        let e = keel_control::dp::error_ned(&Vector3::new(x[0], x[1], x[5]), &d);
+        Self {
+            t: lp.time(),
+            x: x[0],
+            y: x[1],
+            psi: x[5],
+            x_sp: sp[0],
+            y_sp: sp[1],
+            psi_sp: sp[2],
+            x_d: d[0],
+            y_d: d[1],
+            psi_d: d[2],
+            e_x: e[0],
+            e_y: e[1],
+            e_psi: e[2],
+            phi: x[3],
+            theta: x[4],
+            tau_x: tau[0],
+            tau_y: tau[1],
+            tau_n: tau[2],
+        }
+    }
+}
+
 /// One step of the loop through the thrusters: the rig part, then per
 /// thruster (1-based in the CSV: `f<i>`, `fc<i>`, `a<i>`) the actual thrust,
 /// the allocated force and the actual azimuth, then the largest thrust limit.
@@ -305,29 +334,8 @@ pub fn run_thrusters_into(
         }
         lp.step()?;
         let x = *lp.state();
-        let (sp, d, tau) = (*lp.setpoint(), *lp.eta_d(), *lp.tau3());
-        let e = keel_control::dp::error_ned(&Vector3::new(x[0], x[1], x[5]), &d);
         let mut s = ThrusterSample {
-            rig: RigSample {
-                t: lp.time(),
-                x: x[0],
-                y: x[1],
-                psi: x[5],
-                x_sp: sp[0],
-                y_sp: sp[1],
-                psi_sp: sp[2],
-                x_d: d[0],
-                y_d: d[1],
-                psi_d: d[2],
-                e_x: e[0],
-                e_y: e[1],
-                e_psi: e[2],
-                phi: x[3],
-                theta: x[4],
-                tau_x: tau[0],
-                tau_y: tau[1],
-                tau_n: tau[2],
-            },
+            rig: RigSample::of(&lp),
             thrusters: n,
             thrust: [0.0; MAX_THRUSTERS],
             commanded: [0.0; MAX_THRUSTERS],
@@ -346,7 +354,7 @@ pub fn run_thrusters_into(
             s.commanded[i] = fc;
         }
         sink.record(&s)?;
-        tally.add(&e, &x);
+        tally.add(&Vector3::new(s.rig.e_x, s.rig.e_y, s.rig.e_psi), &x);
         Ok(())
     })?;
     progress(total, total);

@@ -805,31 +805,10 @@ pub fn run_weather_into(
         let x0 = *lp.state();
         lp.step()?;
         let x = *lp.state();
-        let (sp, d, tau) = (*lp.setpoint(), *lp.eta_d(), *lp.tau3());
-        let e = keel_control::dp::error_ned(&Vector3::new(x[0], x[1], x[5]), &d);
         let achieved = *lp.tau6();
         let mut s = WeatherSample {
             base: ThrusterSample {
-                rig: RigSample {
-                    t: lp.time(),
-                    x: x[0],
-                    y: x[1],
-                    psi: x[5],
-                    x_sp: sp[0],
-                    y_sp: sp[1],
-                    psi_sp: sp[2],
-                    x_d: d[0],
-                    y_d: d[1],
-                    psi_d: d[2],
-                    e_x: e[0],
-                    e_y: e[1],
-                    e_psi: e[2],
-                    phi: x[3],
-                    theta: x[4],
-                    tau_x: tau[0],
-                    tau_y: tau[1],
-                    tau_n: tau[2],
-                },
+                rig: RigSample::of(&lp),
                 thrusters: n,
                 thrust: [0.0; MAX_THRUSTERS],
                 commanded: [0.0; MAX_THRUSTERS],
@@ -863,7 +842,8 @@ pub fn run_weather_into(
             count += 1;
         }
         sink.record(&s)?;
-        tally.add(&e, &x);
+        let r = &s.base.rig;
+        tally.add(&Vector3::new(r.e_x, r.e_y, r.e_psi), &x);
         Ok(())
     })?;
     progress(total, total);
