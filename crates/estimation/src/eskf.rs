@@ -23,8 +23,10 @@
 //! `δḃ = −δb/T + w_b`; discretized as `F_d = I + hF` with the attitude block
 //! `Exp(−hω)` (exact for constant ω) and `Q_d = h G Q Gᵀ`, which is diagonal
 //! because every noise is isotropic. The propagation `F_d P F_dᵀ` is done block
-//! by block (3 × 3), skipping the zero blocks, so predict costs about 22 3 × 3
-//! products instead of two 15 × 15 ones.
+//! by block (3 × 3) on the 15 upper blocks of the symmetric `P`, skipping the
+//! zero blocks of `F_d`: 12 3 × 3 products on stack arrays instead of two
+//! 15 × 15 ones, with one rotation matrix `R(q)` per step shared by the
+//! nominal and the error propagation.
 //!
 //! Updates are Joseph-form (`P ← (I − KH) P (I − KH)ᵀ + K R Kᵀ`, evaluated as
 //! its exact expansion `P − K(HP) + (KS − (HP)ᵀ)Kᵀ`, valid for any gain,
@@ -202,10 +204,17 @@ fn check_vec3(input: &'static str, v: &Vector3<f64>) -> Result<(), InvalidInput>
     Ok(())
 }
 
+/// Every entry finite; a non-short-circuit fold, so it compiles branch-free.
+fn all_finite<'a>(v: impl IntoIterator<Item = &'a f64>) -> bool {
+    v.into_iter().fold(true, |ok, x| ok & x.is_finite())
+}
+
+fn all_finite_nominal(x: &NominalState) -> bool {
+    all_finite(&x.p) & all_finite(&x.v) & all_finite(&x.b_a) & all_finite(&x.b_g) & all_finite(&x.q.coords)
+}
+
 fn all_finite_state(x: &NominalState, p: &Mat15) -> bool {
-    x.p.iter().chain(x.v.iter()).chain(x.b_a.iter()).chain(x.b_g.iter()).all(|v| v.is_finite())
-        && x.q.coords.iter().all(|v| v.is_finite())
-        && p.iter().all(|v| v.is_finite())
+    all_finite_nominal(x) && all_finite(p)
 }
 
 impl Eskf {
@@ -309,6 +318,8 @@ impl Eskf {
         let h = self.cfg.h;
         let f = f_imu - self.x.b_a;
         let w = omega_imu - self.x.b_g;
+        // One rotation matrix per step, for the nominal acceleration and for
+        // the blocks −hR[f]× and −hR of F_d.
         let rot = self.x.q.to_rotation_matrix();
         let r = rot.matrix();
         let a = r * (f + w.cross(&f) * (0.5 * h)) + Vector3::new(0.0, 0.0, self.cfg.g);
@@ -320,70 +331,91 @@ impl Eskf {
             b_a: self.x.b_a * self.alpha[0],
             b_g: self.x.b_g * self.alpha[1],
         };
-        let pn = self.propagate(r, &f, &dq.inverse().to_rotation_matrix().into_inner());
-        if !all_finite_state(&x, &pn) {
+        // nalgebra stores column-major, so R's storage read row-major is Rᵀ
+        // and R(Δq)'s storage read row-major is R(Δq)ᵀ = Exp(−hω) = C.
+        let rt: B3 = r.data.0;
+        let c: B3 = dq.to_rotation_matrix().into_inner().data.0;
+        let pn = self.propagate(&blk::tr(&rt), &[f.x, f.y, f.z], &c);
+        if !(all_finite_nominal(&x) && pn.iter().all(blk::is_finite)) {
             return Err(InvalidInput::scalar("predicted state", f64::INFINITY, Reason::Overflow).into());
         }
         self.x = x;
-        self.p = pn;
+        let [b00, b01, b02, b03, b04, b11, b12, b13, b14, b22, b23, b24, b33, b34, b44] = pn;
+        let pm = &mut self.p;
+        blk::store(pm, 0, 0, &b00);
+        blk::store(pm, 0, 1, &b01);
+        blk::store(pm, 0, 2, &b02);
+        blk::store(pm, 0, 3, &b03);
+        blk::store(pm, 0, 4, &b04);
+        blk::store(pm, 1, 1, &b11);
+        blk::store(pm, 1, 2, &b12);
+        blk::store(pm, 1, 3, &b13);
+        blk::store(pm, 1, 4, &b14);
+        blk::store(pm, 2, 2, &b22);
+        blk::store(pm, 2, 3, &b23);
+        blk::store(pm, 2, 4, &b24);
+        blk::store(pm, 3, 3, &b33);
+        blk::store(pm, 3, 4, &b34);
+        blk::store(pm, 4, 4, &b44);
         Ok(())
     }
 
-    /// `F_d P F_dᵀ + Q_d` block by block, with the nonzero blocks of `F_d`:
-    /// `F_pp = I`, `F_pv = hI`; `F_vv = I`, `F_vθ = A = −hR[f]×`, `F_vb_a = B = −hR`;
-    /// `F_θθ = C = Exp(−hω)`, `F_θb_g = −hI`; `F_b_a = α_a I`, `F_b_g = α_g I`.
-    // Block indices i, j address W and the output's 3×3 offsets alike.
-    #[allow(clippy::needless_range_loop)]
-    fn propagate(&self, r: &Matrix3<f64>, f: &Vector3<f64>, c: &Matrix3<f64>) -> Mat15 {
+    /// The 15 upper 3 × 3 blocks of `P⁺ = F_d P F_dᵀ + Q_d`, row by row
+    /// (`00, 01, …, 04, 11, …, 44`), from the upper blocks of `P` (symmetric). The nonzero blocks
+    /// of `F_d` (block upper triangular): `F_pp = I`, `F_pv = hI`; `F_vv = I`,
+    /// `F_vθ = −hR[f]×`, `F_vb_a = −hR`; `F_θθ = C = Exp(−hω)`, `F_θb_g = −hI`;
+    /// `F_b_a = α_a I`, `F_b_g = α_g I`. With `W = F_d P`, row `i` of `W` needs
+    /// only `P`'s block rows `l ≥ i`, and `P⁺_ij = Σ_{k ≥ j} W_ik F_jkᵀ`
+    /// (`j ≥ i`) only `W_ik` with `k ≥ i`: 12 block products in all (4 by
+    /// `hR`, 2 by `(hR)ᵀ`, 3 by `C`, 3 by `Cᵀ`); `Q_d` is added to the diagonal.
+    fn propagate(&self, r: &B3, f: &[f64; 3], c: &B3) -> [B3; 15] {
+        use blk::{axpy, mul, mul_skew_sub, mul_t, scale, skew_mul_add, sym_plus, tr};
         let h = self.cfg.h;
         let [aa, ag] = self.alpha;
-        // A P₂ⱼ + B P₃ⱼ = −h R ([f]× P₂ⱼ + P₃ⱼ) and W₂ Aᵀ + W₃ Bᵀ = h (W₂[f]× − W₃) Rᵀ:
-        // one product by R and three cross products instead of two 3 × 3 products.
-        let rt = r.transpose();
-        let p = &self.p;
-        let blk = |i: usize, j: usize| -> Matrix3<f64> { p.fixed_view::<3, 3>(3 * i, 3 * j).into_owned() };
-        // W = F P, by block rows (only what P⁺ = W Fᵀ needs for its upper triangle).
-        // W = F P by block columns, wc[j][i] = W_ij. P⁺_ij (j ≥ i) uses W_ik
-        // with k ≥ i only, so W's lower blocks are skipped.
-        let mut wc = [[Matrix3::zeros(); 5]; 5];
-        for (j, col) in wc.iter_mut().enumerate() {
-            let (p1, p2, p3, p4) = (blk(1, j), blk(2, j), blk(3, j), blk(4, j));
-            col[0] = blk(0, j) + p1 * h;
-            if j >= 1 {
-                col[1] = p1 - r * (skew_mul(f, &p2) + p3) * h;
-            }
-            if j >= 2 {
-                col[2] = c * p2 - p4 * h;
-            }
-            if j >= 3 {
-                col[3] = p3 * aa;
-            }
-            if j >= 4 {
-                col[4] = p4 * ag;
-            }
-        }
-        let mut out = Mat15::zeros();
-        for i in 0..5 {
-            for j in i..5 {
-                let w = |k: usize| wc[k][i];
-                let m = match j {
-                    0 => w(0) + w(1) * h,
-                    1 => w(1) + (mul_skew(&w(2), f) - w(3)) * rt * h,
-                    2 => w(2) * c.transpose() - w(4) * h,
-                    3 => w(3) * aa,
-                    _ => w(4) * ag,
-                };
-                if i == j {
-                    let q = if i == 0 { 0.0 } else { self.qd[i - 1] };
-                    let m = (m + m.transpose()) * 0.5 + Matrix3::identity() * q;
-                    out.fixed_view_mut::<3, 3>(3 * i, 3 * i).copy_from(&m);
-                } else {
-                    out.fixed_view_mut::<3, 3>(3 * i, 3 * j).copy_from(&m);
-                    out.fixed_view_mut::<3, 3>(3 * j, 3 * i).copy_from(&m.transpose());
-                }
-            }
-        }
-        out
+        let [q_v, q_th, q_ba, q_bg] = self.qd;
+        let rh = scale(h, r);
+        let p = |i: usize, j: usize| blk::load(&self.p, i, j);
+        let (p00, p01, p02, p03, p04) = (p(0, 0), p(0, 1), p(0, 2), p(0, 3), p(0, 4));
+        let (p11, p12, p13, p14) = (p(1, 1), p(1, 2), p(1, 3), p(1, 4));
+        let (p22, p23, p24) = (p(2, 2), p(2, 3), p(2, 4));
+        let (p33, p34, p44) = (p(3, 3), p(3, 4), p(4, 4));
+        // W = F_d P, block row by block row.
+        // Row p: W_0k = P_0k + h P_1k.
+        let w00 = axpy(&p00, h, &tr(&p01));
+        let w01 = axpy(&p01, h, &p11);
+        let w02 = axpy(&p02, h, &p12);
+        let w03 = axpy(&p03, h, &p13);
+        let w04 = axpy(&p04, h, &p14);
+        // Row v: W_1k = P_1k − hR ([f]× P_2k + P_3k).
+        let w11 = axpy(&p11, -1.0, &mul(&rh, &skew_mul_add(f, &tr(&p12), &tr(&p13))));
+        let w12 = axpy(&p12, -1.0, &mul(&rh, &skew_mul_add(f, &p22, &tr(&p23))));
+        let w13 = axpy(&p13, -1.0, &mul(&rh, &skew_mul_add(f, &p23, &p33)));
+        let w14 = axpy(&p14, -1.0, &mul(&rh, &skew_mul_add(f, &p24, &p34)));
+        // Row θ: W_2k = C P_2k − h P_4k.
+        let w22 = axpy(&mul(c, &p22), -h, &tr(&p24));
+        let w23 = axpy(&mul(c, &p23), -h, &tr(&p34));
+        let w24 = axpy(&mul(c, &p24), -h, &p44);
+        // P⁺ = W F_dᵀ: block column v is W_i1 + (W_i2 [f]× − W_i3)(hR)ᵀ,
+        // block column θ is W_i2 Cᵀ − h W_i4.
+        let v0 = axpy(&w01, 1.0, &mul_t(&mul_skew_sub(&w02, f, &w03), &rh));
+        let v1 = axpy(&w11, 1.0, &mul_t(&mul_skew_sub(&w12, f, &w13), &rh));
+        [
+            sym_plus(&axpy(&w00, h, &w01), 0.0),
+            v0,
+            axpy(&mul_t(&w02, c), -h, &w04),
+            scale(aa, &w03),
+            scale(ag, &w04),
+            sym_plus(&v1, q_v),
+            axpy(&mul_t(&w12, c), -h, &w14),
+            scale(aa, &w13),
+            scale(ag, &w14),
+            sym_plus(&axpy(&mul_t(&w22, c), -h, &w24), q_th),
+            scale(aa, &w23),
+            scale(ag, &w24),
+            sym_plus(&scale(aa * aa, &p33), q_ba),
+            scale(ag * aa, &p34),
+            sym_plus(&scale(ag * ag, &p44), q_bg),
+        ]
     }
 
     /// GNSS position update, `y = pⁿ + v`, `cov(v) = diag(σ_p²)` (m, NED).
@@ -512,16 +544,98 @@ impl Eskf {
     }
 }
 
-/// `[f]× M`, column by column as cross products `f × mₖ`.
-fn skew_mul(f: &Vector3<f64>, m: &Matrix3<f64>) -> Matrix3<f64> {
-    Matrix3::from_columns(&[f.cross(&m.column(0)), f.cross(&m.column(1)), f.cross(&m.column(2))])
-}
+/// A 3 × 3 block of the error covariance, row-major (`m[r][c]`).
+type B3 = [[f64; 3]; 3];
 
-/// `M [f]×`, row by row: `(M[f]×)ᵀ = −[f]× Mᵀ`, so row `k` is `mₖ × f`
-/// with `mₖ` the `k`-th row of `M`.
-fn mul_skew(m: &Matrix3<f64>, f: &Vector3<f64>) -> Matrix3<f64> {
-    let row = |k: usize| m.row(k).transpose().cross(f).transpose();
-    Matrix3::from_rows(&[row(0), row(1), row(2)])
+/// Stack arithmetic on 3 × 3 blocks for the covariance propagation: plain
+/// fixed-size arrays, so every loop unrolls and every index is a constant
+/// (no bounds checks, no generic matrix code, no copies through memory).
+mod blk {
+    use super::{B3, Mat15};
+    use core::array::from_fn;
+
+    /// Block `(i, j)` (0-based block indices) of `p`, rows `3i..3i+3`,
+    /// columns `3j..3j+3`. nalgebra stores column-major: entry `(row, col)`
+    /// is `data.0[col][row]`.
+    #[inline(always)]
+    pub(super) fn load(p: &Mat15, i: usize, j: usize) -> B3 {
+        from_fn(|r| from_fn(|c| p.data.0[3 * j + c][3 * i + r]))
+    }
+
+    /// Writes `m` as block `(i, j)` of `p` and `mᵀ` as block `(j, i)`.
+    #[inline(always)]
+    pub(super) fn store(p: &mut Mat15, i: usize, j: usize, m: &B3) {
+        for (r, row) in m.iter().enumerate() {
+            for (c, v) in row.iter().enumerate() {
+                p.data.0[3 * j + c][3 * i + r] = *v;
+                p.data.0[3 * i + r][3 * j + c] = *v;
+            }
+        }
+    }
+
+    /// `a b`.
+    #[inline(always)]
+    pub(super) fn mul(a: &B3, b: &B3) -> B3 {
+        from_fn(|r| from_fn(|c| a[r][0] * b[0][c] + a[r][1] * b[1][c] + a[r][2] * b[2][c]))
+    }
+
+    /// `a bᵀ`.
+    #[inline(always)]
+    pub(super) fn mul_t(a: &B3, b: &B3) -> B3 {
+        from_fn(|r| from_fn(|c| a[r][0] * b[c][0] + a[r][1] * b[c][1] + a[r][2] * b[c][2]))
+    }
+
+    /// `aᵀ`.
+    #[inline(always)]
+    pub(super) fn tr(a: &B3) -> B3 {
+        from_fn(|r| from_fn(|c| a[c][r]))
+    }
+
+    /// `s a`.
+    #[inline(always)]
+    pub(super) fn scale(s: f64, a: &B3) -> B3 {
+        from_fn(|r| from_fn(|c| s * a[r][c]))
+    }
+
+    /// `a + s b`.
+    #[inline(always)]
+    pub(super) fn axpy(a: &B3, s: f64, b: &B3) -> B3 {
+        from_fn(|r| from_fn(|c| a[r][c] + s * b[r][c]))
+    }
+
+    /// `[f]× m + n`: column `k` is `f × mₖ + nₖ`, so entry `(r, k)` is
+    /// `f_{r+1} m_{r+2,k} − f_{r+2} m_{r+1,k} + n_{rk}` (indices mod 3).
+    #[inline(always)]
+    pub(super) fn skew_mul_add(f: &[f64; 3], m: &B3, n: &B3) -> B3 {
+        from_fn(|r| {
+            let (i, j) = ((r + 1) % 3, (r + 2) % 3);
+            from_fn(|c| f[i] * m[j][c] - f[j] * m[i][c] + n[r][c])
+        })
+    }
+
+    /// `m [f]× − n`: row `r` is `mᵣ × f − nᵣ` (since `[f]×ᵀ = −[f]×`), so
+    /// entry `(r, c)` is `m_{r,c+1} f_{c+2} − m_{r,c+2} f_{c+1} − n_{rc}`.
+    #[inline(always)]
+    pub(super) fn mul_skew_sub(m: &B3, f: &[f64; 3], n: &B3) -> B3 {
+        from_fn(|r| {
+            from_fn(|c| {
+                let (i, j) = ((c + 1) % 3, (c + 2) % 3);
+                m[r][i] * f[j] - m[r][j] * f[i] - n[r][c]
+            })
+        })
+    }
+
+    /// `½(m + mᵀ) + q I`: a diagonal block of `P⁺`, symmetrized, plus the
+    /// (isotropic) process noise.
+    #[inline(always)]
+    pub(super) fn sym_plus(m: &B3, q: f64) -> B3 {
+        from_fn(|r| from_fn(|c| 0.5 * (m[r][c] + m[c][r]) + if r == c { q } else { 0.0 }))
+    }
+
+    /// Every entry finite.
+    pub(super) fn is_finite(m: &B3) -> bool {
+        super::all_finite(m.iter().flatten())
+    }
 }
 
 /// `q ⊗ Exp(h ω)`, renormalized (one first-order step of `1 − |q|²`, which
