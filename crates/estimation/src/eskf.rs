@@ -204,17 +204,29 @@ fn check_vec3(input: &'static str, v: &Vector3<f64>) -> Result<(), InvalidInput>
     Ok(())
 }
 
-/// Every entry finite; a non-short-circuit fold, so it compiles branch-free.
-fn all_finite<'a>(v: impl IntoIterator<Item = &'a f64>) -> bool {
-    v.into_iter().fold(true, |ok, x| ok & x.is_finite())
+/// Every entry finite. `x · 0` is `±0` for a finite `x` and NaN for an
+/// infinite or NaN one, and NaN survives addition; the products are summed in
+/// two independent lanes, so the loop vectorizes (a per-entry `is_finite`
+/// fold compiles to a long integer-compare sequence on baseline x86-64).
+fn all_finite(v: &[f64]) -> bool {
+    let mut acc = [0.0; 2];
+    let mut pairs = v.chunks_exact(2);
+    for c in &mut pairs {
+        acc[0] += c[0] * 0.0;
+        acc[1] += c[1] * 0.0;
+    }
+    let tail: f64 = pairs.remainder().iter().map(|x| x * 0.0).sum();
+    acc[0] + acc[1] + tail == 0.0
 }
 
 fn all_finite_nominal(x: &NominalState) -> bool {
-    all_finite(&x.p) & all_finite(&x.v) & all_finite(&x.b_a) & all_finite(&x.b_g) & all_finite(&x.q.coords)
+    let [p, v, a, g] = [&x.p, &x.v, &x.b_a, &x.b_g].map(|u| [u.x, u.y, u.z]);
+    let q = &x.q.coords;
+    all_finite(&[p[0], p[1], p[2], v[0], v[1], v[2], a[0], a[1], a[2], g[0], g[1], g[2], q.x, q.y, q.z, q.w])
 }
 
 fn all_finite_state(x: &NominalState, p: &Mat15) -> bool {
-    all_finite_nominal(x) && all_finite(p)
+    all_finite_nominal(x) && all_finite(p.as_slice())
 }
 
 impl Eskf {
@@ -268,7 +280,9 @@ impl Eskf {
         let diag = |v: [f64; 3]| Matrix3::from_diagonal(&Vector3::from(v).map(|s| s * s));
         Ok(Self {
             x: x0,
-            p: p0,
+            // Exactly symmetric from here on: predict reads P's rows as its
+            // storage columns.
+            p: (p0 + p0.transpose()) * 0.5,
             qd: [h * qa, h * qg, h * qba, h * qbg],
             alpha: [1.0 - h / ta, 1.0 - h / tg],
             r_pos: diag(cfg.gnss_position_sigma),
@@ -331,91 +345,66 @@ impl Eskf {
             b_a: self.x.b_a * self.alpha[0],
             b_g: self.x.b_g * self.alpha[1],
         };
-        // nalgebra stores column-major, so R's storage read row-major is Rᵀ
-        // and R(Δq)'s storage read row-major is R(Δq)ᵀ = Exp(−hω) = C.
-        let rt: B3 = r.data.0;
-        let c: B3 = dq.to_rotation_matrix().into_inner().data.0;
-        let pn = self.propagate(&blk::tr(&rt), &[f.x, f.y, f.z], &c);
-        if !(all_finite_nominal(&x) && pn.iter().all(blk::is_finite)) {
+        let k = RowOps {
+            h,
+            rh: core::array::from_fn(|i| core::array::from_fn(|j| h * r[(i, j)])),
+            f: [f.x, f.y, f.z],
+            // nalgebra stores column-major, so the storage of R(Δq) read
+            // row-major is R(Δq)ᵀ = Exp(−hω) = C.
+            c: dq.to_rotation_matrix().into_inner().data.0,
+            alpha: self.alpha,
+        };
+        let z = self.propagate(&k);
+        if !(all_finite_nominal(&x) && all_finite(z.as_flattened())) {
             return Err(InvalidInput::scalar("predicted state", f64::INFINITY, Reason::Overflow).into());
         }
         self.x = x;
-        let [b00, b01, b02, b03, b04, b11, b12, b13, b14, b22, b23, b24, b33, b34, b44] = pn;
-        let pm = &mut self.p;
-        blk::store(pm, 0, 0, &b00);
-        blk::store(pm, 0, 1, &b01);
-        blk::store(pm, 0, 2, &b02);
-        blk::store(pm, 0, 3, &b03);
-        blk::store(pm, 0, 4, &b04);
-        blk::store(pm, 1, 1, &b11);
-        blk::store(pm, 1, 2, &b12);
-        blk::store(pm, 1, 3, &b13);
-        blk::store(pm, 1, 4, &b14);
-        blk::store(pm, 2, 2, &b22);
-        blk::store(pm, 2, 3, &b23);
-        blk::store(pm, 2, 4, &b24);
-        blk::store(pm, 3, 3, &b33);
-        blk::store(pm, 3, 4, &b34);
-        blk::store(pm, 4, 4, &b44);
+        self.p.data.0 = z;
         Ok(())
     }
 
-    /// The 15 upper 3 × 3 blocks of `P⁺ = F_d P F_dᵀ + Q_d`, row by row
-    /// (`00, 01, …, 04, 11, …, 44`), from the upper blocks of `P` (symmetric). The nonzero blocks
-    /// of `F_d` (block upper triangular): `F_pp = I`, `F_pv = hI`; `F_vv = I`,
-    /// `F_vθ = −hR[f]×`, `F_vb_a = −hR`; `F_θθ = C = Exp(−hω)`, `F_θb_g = −hI`;
-    /// `F_b_a = α_a I`, `F_b_g = α_g I`. With `W = F_d P`, row `i` of `W` needs
-    /// only `P`'s block rows `l ≥ i`, and `P⁺_ij = Σ_{k ≥ j} W_ik F_jkᵀ`
-    /// (`j ≥ i`) only `W_ik` with `k ≥ i`: 12 block products in all (4 by
-    /// `hR`, 2 by `(hR)ᵀ`, 3 by `C`, 3 by `Cᵀ`); `Q_d` is added to the diagonal.
-    fn propagate(&self, r: &B3, f: &[f64; 3], c: &B3) -> [B3; 15] {
-        use blk::{axpy, mul, mul_skew_sub, mul_t, scale, skew_mul_add, sym_plus, tr};
-        let h = self.cfg.h;
-        let [aa, ag] = self.alpha;
-        let [q_v, q_th, q_ba, q_bg] = self.qd;
-        let rh = scale(h, r);
-        let p = |i: usize, j: usize| blk::load(&self.p, i, j);
-        let (p00, p01, p02, p03, p04) = (p(0, 0), p(0, 1), p(0, 2), p(0, 3), p(0, 4));
-        let (p11, p12, p13, p14) = (p(1, 1), p(1, 2), p(1, 3), p(1, 4));
-        let (p22, p23, p24) = (p(2, 2), p(2, 3), p(2, 4));
-        let (p33, p34, p44) = (p(3, 3), p(3, 4), p(4, 4));
-        // W = F_d P, block row by block row.
-        // Row p: W_0k = P_0k + h P_1k.
-        let w00 = axpy(&p00, h, &tr(&p01));
-        let w01 = axpy(&p01, h, &p11);
-        let w02 = axpy(&p02, h, &p12);
-        let w03 = axpy(&p03, h, &p13);
-        let w04 = axpy(&p04, h, &p14);
-        // Row v: W_1k = P_1k − hR ([f]× P_2k + P_3k).
-        let w11 = axpy(&p11, -1.0, &mul(&rh, &skew_mul_add(f, &tr(&p12), &tr(&p13))));
-        let w12 = axpy(&p12, -1.0, &mul(&rh, &skew_mul_add(f, &p22, &tr(&p23))));
-        let w13 = axpy(&p13, -1.0, &mul(&rh, &skew_mul_add(f, &p23, &p33)));
-        let w14 = axpy(&p14, -1.0, &mul(&rh, &skew_mul_add(f, &p24, &p34)));
-        // Row θ: W_2k = C P_2k − h P_4k.
-        let w22 = axpy(&mul(c, &p22), -h, &tr(&p24));
-        let w23 = axpy(&mul(c, &p23), -h, &tr(&p34));
-        let w24 = axpy(&mul(c, &p24), -h, &p44);
-        // P⁺ = W F_dᵀ: block column v is W_i1 + (W_i2 [f]× − W_i3)(hR)ᵀ,
-        // block column θ is W_i2 Cᵀ − h W_i4.
-        let v0 = axpy(&w01, 1.0, &mul_t(&mul_skew_sub(&w02, f, &w03), &rh));
-        let v1 = axpy(&w11, 1.0, &mul_t(&mul_skew_sub(&w12, f, &w13), &rh));
-        [
-            sym_plus(&axpy(&w00, h, &w01), 0.0),
-            v0,
-            axpy(&mul_t(&w02, c), -h, &w04),
-            scale(aa, &w03),
-            scale(ag, &w04),
-            sym_plus(&v1, q_v),
-            axpy(&mul_t(&w12, c), -h, &w14),
-            scale(aa, &w13),
-            scale(ag, &w14),
-            sym_plus(&axpy(&mul_t(&w22, c), -h, &w24), q_th),
-            scale(aa, &w23),
-            scale(ag, &w24),
-            sym_plus(&scale(aa * aa, &p33), q_ba),
-            scale(ag * aa, &p34),
-            sym_plus(&scale(ag * ag, &p44), q_bg),
-        ]
+    /// `P⁺ = F_d P F_dᵀ + Q_d` in two passes of `F_d`'s block-row structure
+    /// (block upper triangular): `F_pp = I`, `F_pv = hI`; `F_vv = I`,
+    /// `F_vθ = −hR[f]×`, `F_vb_a = −hR`; `F_θθ = C = Exp(−hω)`,
+    /// `F_θb_g = −hI`; `F_b_a = α_a I`, `F_b_g = α_g I`.
+    ///
+    /// Pass 1 is `W = F_d P`, row operations on `P`'s rows (contiguous in
+    /// nalgebra's column-major storage because `P` is symmetric), block row
+    /// `i` only over block columns `k ≥ i`. Since `P⁺` is symmetric,
+    /// `P⁺ = F_d Wᵀ`: pass 2 is the same row operations on `Wᵀ`, block row
+    /// `j` only over block columns `i ≤ j` (which need `W_ik` with `k ≥ j ≥ i`,
+    /// exactly what pass 1 made). Pass 2's row `a` is column `a` of `P⁺` in
+    /// storage order down to its diagonal block; the off-diagonal blocks are
+    /// then mirrored, the diagonal ones symmetrized and `Q_d` (diagonal) added.
+    /// Returned: `P⁺`'s storage, exactly symmetric.
+    fn propagate(&self, k: &RowOps) -> Rows {
+        let mut wt = [[0.0; NE]; NE];
+        k.apply_upper_transposed(&self.p.data.0, &mut wt);
+        let mut z = [[0.0; NE]; NE];
+        k.apply_lower(&wt, &mut z);
+        // z holds the lower block triangle of P⁺ᵀ (so of P⁺ by symmetry):
+        // mirror the off-diagonal blocks, symmetrize the diagonal ones, add Q_d.
+        for ab in 0..5 {
+            for jb in 0..ab {
+                for r in 0..3 {
+                    for c in 0..3 {
+                        z[3 * jb + c][3 * ab + r] = z[3 * ab + r][3 * jb + c];
+                    }
+                }
+            }
+            for r in 0..3 {
+                for c in 0..r {
+                    let (i, j) = (3 * ab + r, 3 * ab + c);
+                    let s = 0.5 * (z[i][j] + z[j][i]);
+                    z[i][j] = s;
+                    z[j][i] = s;
+                }
+                if ab > 0 {
+                    z[3 * ab + r][3 * ab + r] += self.qd[ab - 1];
+                }
+            }
+        }
+        z
     }
 
     /// GNSS position update, `y = pⁿ + v`, `cov(v) = diag(σ_p²)` (m, NED).
@@ -544,97 +533,97 @@ impl Eskf {
     }
 }
 
-/// A 3 × 3 block of the error covariance, row-major (`m[r][c]`).
+/// A 3 × 3 matrix, row-major (`m[r][c]`).
 type B3 = [[f64; 3]; 3];
 
-/// Stack arithmetic on 3 × 3 blocks for the covariance propagation: plain
-/// fixed-size arrays, so every loop unrolls and every index is a constant
-/// (no bounds checks, no generic matrix code, no copies through memory).
-mod blk {
-    use super::{B3, Mat15};
-    use core::array::from_fn;
+/// A 15 × 15 matrix as rows (`m[row][col]`): the layout of nalgebra's
+/// column-major storage read as rows of the transpose.
+type Rows = [[f64; NE]; NE];
 
-    /// Block `(i, j)` (0-based block indices) of `p`, rows `3i..3i+3`,
-    /// columns `3j..3j+3`. nalgebra stores column-major: entry `(row, col)`
-    /// is `data.0[col][row]`.
-    #[inline(always)]
-    pub(super) fn load(p: &Mat15, i: usize, j: usize) -> B3 {
-        from_fn(|r| from_fn(|c| p.data.0[3 * j + c][3 * i + r]))
-    }
+/// The nonzero blocks of `F_d` (see [`Eskf::propagate`]), applied to the rows
+/// of a 15 × 15 matrix.
+struct RowOps {
+    h: f64,
+    /// `hR`.
+    rh: B3,
+    /// Bias-corrected specific force `f` (body), for `[f]×`.
+    f: [f64; 3],
+    /// `C = Exp(−hω)`.
+    c: B3,
+    alpha: [f64; 2],
+}
 
-    /// Writes `m` as block `(i, j)` of `p` and `mᵀ` as block `(j, i)`.
+impl RowOps {
+    /// `yᵀ = F_d x` (written transposed: `y[n][row]`), block row `i` of
+    /// `F_d x` over the columns `3i..15`.
+    /// Per column `n`: `y_p = x_p + h x_v`, `y_v = x_v − hR([f]× x_θ + x_a)`,
+    /// `y_θ = C x_θ − h x_g`, `y_a = α_a x_a`, `y_g = α_g x_g`.
     #[inline(always)]
-    pub(super) fn store(p: &mut Mat15, i: usize, j: usize, m: &B3) {
-        for (r, row) in m.iter().enumerate() {
-            for (c, v) in row.iter().enumerate() {
-                p.data.0[3 * j + c][3 * i + r] = *v;
-                p.data.0[3 * i + r][3 * j + c] = *v;
+    fn apply_upper_transposed(&self, x: &Rows, y: &mut Rows) {
+        let (h, rh, f, c, [aa, ag]) = (self.h, &self.rh, &self.f, &self.c, self.alpha);
+        for n in 0..NE {
+            for r in 0..3 {
+                y[n][r] = x[r][n] + h * x[3 + r][n];
+            }
+        }
+        for n in 3..NE {
+            let (t0, t1, t2) = (x[6][n], x[7][n], x[8][n]);
+            let u =
+                [f[1] * t2 - f[2] * t1 + x[9][n], f[2] * t0 - f[0] * t2 + x[10][n], f[0] * t1 - f[1] * t0 + x[11][n]];
+            for r in 0..3 {
+                y[n][3 + r] = x[3 + r][n] - (rh[r][0] * u[0] + rh[r][1] * u[1] + rh[r][2] * u[2]);
+            }
+        }
+        for n in 6..NE {
+            for r in 0..3 {
+                y[n][6 + r] = c[r][0] * x[6][n] + c[r][1] * x[7][n] + c[r][2] * x[8][n] - h * x[12 + r][n];
+            }
+        }
+        for n in 9..NE {
+            for r in 0..3 {
+                y[n][9 + r] = aa * x[9 + r][n];
+            }
+        }
+        for n in 12..NE {
+            for r in 0..3 {
+                y[n][12 + r] = ag * x[12 + r][n];
             }
         }
     }
 
-    /// `a b`.
+    /// `y = F_d x` on the lower block triangle: block row `j` over the
+    /// columns `0..3j + 3`.
     #[inline(always)]
-    pub(super) fn mul(a: &B3, b: &B3) -> B3 {
-        from_fn(|r| from_fn(|c| a[r][0] * b[0][c] + a[r][1] * b[1][c] + a[r][2] * b[2][c]))
-    }
-
-    /// `a bᵀ`.
-    #[inline(always)]
-    pub(super) fn mul_t(a: &B3, b: &B3) -> B3 {
-        from_fn(|r| from_fn(|c| a[r][0] * b[c][0] + a[r][1] * b[c][1] + a[r][2] * b[c][2]))
-    }
-
-    /// `aᵀ`.
-    #[inline(always)]
-    pub(super) fn tr(a: &B3) -> B3 {
-        from_fn(|r| from_fn(|c| a[c][r]))
-    }
-
-    /// `s a`.
-    #[inline(always)]
-    pub(super) fn scale(s: f64, a: &B3) -> B3 {
-        from_fn(|r| from_fn(|c| s * a[r][c]))
-    }
-
-    /// `a + s b`.
-    #[inline(always)]
-    pub(super) fn axpy(a: &B3, s: f64, b: &B3) -> B3 {
-        from_fn(|r| from_fn(|c| a[r][c] + s * b[r][c]))
-    }
-
-    /// `[f]× m + n`: column `k` is `f × mₖ + nₖ`, so entry `(r, k)` is
-    /// `f_{r+1} m_{r+2,k} − f_{r+2} m_{r+1,k} + n_{rk}` (indices mod 3).
-    #[inline(always)]
-    pub(super) fn skew_mul_add(f: &[f64; 3], m: &B3, n: &B3) -> B3 {
-        from_fn(|r| {
-            let (i, j) = ((r + 1) % 3, (r + 2) % 3);
-            from_fn(|c| f[i] * m[j][c] - f[j] * m[i][c] + n[r][c])
-        })
-    }
-
-    /// `m [f]× − n`: row `r` is `mᵣ × f − nᵣ` (since `[f]×ᵀ = −[f]×`), so
-    /// entry `(r, c)` is `m_{r,c+1} f_{c+2} − m_{r,c+2} f_{c+1} − n_{rc}`.
-    #[inline(always)]
-    pub(super) fn mul_skew_sub(m: &B3, f: &[f64; 3], n: &B3) -> B3 {
-        from_fn(|r| {
-            from_fn(|c| {
-                let (i, j) = ((c + 1) % 3, (c + 2) % 3);
-                m[r][i] * f[j] - m[r][j] * f[i] - n[r][c]
-            })
-        })
-    }
-
-    /// `½(m + mᵀ) + q I`: a diagonal block of `P⁺`, symmetrized, plus the
-    /// (isotropic) process noise.
-    #[inline(always)]
-    pub(super) fn sym_plus(m: &B3, q: f64) -> B3 {
-        from_fn(|r| from_fn(|c| 0.5 * (m[r][c] + m[c][r]) + if r == c { q } else { 0.0 }))
-    }
-
-    /// Every entry finite.
-    pub(super) fn is_finite(m: &B3) -> bool {
-        super::all_finite(m.iter().flatten())
+    fn apply_lower(&self, x: &Rows, y: &mut Rows) {
+        let (h, rh, f, c, [aa, ag]) = (self.h, &self.rh, &self.f, &self.c, self.alpha);
+        for n in 0..3 {
+            for r in 0..3 {
+                y[r][n] = x[r][n] + h * x[3 + r][n];
+            }
+        }
+        for n in 0..6 {
+            let (t0, t1, t2) = (x[6][n], x[7][n], x[8][n]);
+            let u =
+                [f[1] * t2 - f[2] * t1 + x[9][n], f[2] * t0 - f[0] * t2 + x[10][n], f[0] * t1 - f[1] * t0 + x[11][n]];
+            for r in 0..3 {
+                y[3 + r][n] = x[3 + r][n] - (rh[r][0] * u[0] + rh[r][1] * u[1] + rh[r][2] * u[2]);
+            }
+        }
+        for n in 0..9 {
+            for r in 0..3 {
+                y[6 + r][n] = c[r][0] * x[6][n] + c[r][1] * x[7][n] + c[r][2] * x[8][n] - h * x[12 + r][n];
+            }
+        }
+        for n in 0..12 {
+            for r in 0..3 {
+                y[9 + r][n] = aa * x[9 + r][n];
+            }
+        }
+        for n in 0..15 {
+            for r in 0..3 {
+                y[12 + r][n] = ag * x[12 + r][n];
+            }
+        }
     }
 }
 

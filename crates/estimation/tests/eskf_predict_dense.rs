@@ -1,0 +1,158 @@
+//! `Eskf::predict` against a straightforward dense computation: the error-state
+//! transition `F_d` written out as a 15 × 15 matrix from the module doc's
+//! error dynamics, `P⁺ = F_d P F_dᵀ + Q_d` by nalgebra's dense products, over
+//! random attitudes, biases, IMU readings and correlated covariances spanning
+//! the scales a MEMS INS meets (1 m² down to 1e-10 (rad/s)²). The predict's
+//! block-structured two-pass propagation must agree to rounding; a dense route
+//! with the first-order attitude block `I − h[ω]×` (not the `Exp(−hω)` the doc
+//! states) is the control that must disagree.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use keel_estimation::eskf::{Mat15, NE, Vec15};
+use keel_estimation::{Eskf, EskfConfig, NominalState};
+use keel_math::skew::skew;
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use proptest::prelude::*;
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+
+/// Standard deviation scale of each error block: δp (m), δv (m/s), δθ (rad),
+/// δb_a (m/s²), δb_g (rad/s).
+const SCALE: [f64; 5] = [1.0, 0.1, 1e-2, 1e-2, 1e-5];
+
+fn vec3(rng: &mut StdRng, a: f64) -> Vector3<f64> {
+    Vector3::new(rng.random_range(-a..a), rng.random_range(-a..a), rng.random_range(-a..a))
+}
+
+/// A random, correlated, symmetric positive definite `P = D (L Lᵀ + 0.05 I) D`
+/// with `D` the block scales, made exactly symmetric.
+fn covariance(rng: &mut StdRng) -> Mat15 {
+    let l = Mat15::from_fn(|i, j| if i >= j { rng.random_range(-1.0..1.0) } else { 0.0 });
+    let d = Mat15::from_diagonal(&Vec15::from_fn(|i, _| SCALE[i / 3]));
+    let p = d * (l * l.transpose() / NE as f64 + Mat15::identity() * 0.05) * d;
+    (p + p.transpose()) * 0.5
+}
+
+/// `F_d` dense, from the module doc: `I + hF` with the attitude block `theta`.
+fn dense_fd(cfg: &EskfConfig, x: &NominalState, f: &Vector3<f64>, theta: &Matrix3<f64>) -> Mat15 {
+    let h = cfg.h;
+    let r = *x.q.to_rotation_matrix().matrix();
+    let i3 = Matrix3::identity();
+    let mut fd = Mat15::identity();
+    fd.fixed_view_mut::<3, 3>(0, 3).copy_from(&(i3 * h));
+    fd.fixed_view_mut::<3, 3>(3, 6).copy_from(&(-r * skew(f) * h));
+    fd.fixed_view_mut::<3, 3>(3, 9).copy_from(&(-r * h));
+    fd.fixed_view_mut::<3, 3>(6, 6).copy_from(theta);
+    fd.fixed_view_mut::<3, 3>(6, 12).copy_from(&(-i3 * h));
+    fd.fixed_view_mut::<3, 3>(9, 9).copy_from(&(i3 * (1.0 - h / cfg.accel_bias_time_constant)));
+    fd.fixed_view_mut::<3, 3>(12, 12).copy_from(&(i3 * (1.0 - h / cfg.gyro_bias_time_constant)));
+    fd
+}
+
+/// `Q_d = h G Q Gᵀ`, diagonal: `h q` per axis of δv, δθ, δb_a, δb_g.
+fn dense_qd(cfg: &EskfConfig) -> Mat15 {
+    let dens = [
+        0.0,
+        cfg.accel_noise_density,
+        cfg.gyro_noise_density,
+        cfg.accel_bias_noise_density,
+        cfg.gyro_bias_noise_density,
+    ];
+    Mat15::from_diagonal(&Vec15::from_fn(|i, _| cfg.h * dens[i / 3].powi(2)))
+}
+
+/// The largest `|A_ij − B_ij| / √(B_ii B_jj)`: the disagreement in units of
+/// the standard deviations involved (a correlation-scale error).
+fn worst_scaled(a: &Mat15, b: &Mat15) -> f64 {
+    let mut worst: f64 = 0.0;
+    for i in 0..NE {
+        for j in 0..NE {
+            worst = worst.max((a[(i, j)] - b[(i, j)]).abs() / (b[(i, i)] * b[(j, j)]).sqrt());
+        }
+    }
+    worst
+}
+
+struct Case {
+    cfg: EskfConfig,
+    x: NominalState,
+    p: Mat15,
+    f_imu: Vector3<f64>,
+    w_imu: Vector3<f64>,
+}
+
+fn case(seed: u64, h: f64) -> Case {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let cfg = EskfConfig { h, ..EskfConfig::default() };
+    let x = NominalState {
+        p: vec3(&mut rng, 100.0),
+        v: vec3(&mut rng, 5.0),
+        q: UnitQuaternion::from_euler_angles(
+            rng.random_range(-0.5..0.5),
+            rng.random_range(-0.5..0.5),
+            rng.random_range(-3.1..3.1),
+        ),
+        b_a: vec3(&mut rng, 0.05),
+        b_g: vec3(&mut rng, 1e-3),
+    };
+    let f_imu = Vector3::new(0.0, 0.0, -9.81) + vec3(&mut rng, 2.0);
+    let w_imu = vec3(&mut rng, 1.0);
+    Case { cfg, x, p: covariance(&mut rng), f_imu, w_imu }
+}
+
+/// Predict once; return the filter's `P⁺` and the dense one with attitude
+/// block `theta(ω)`.
+fn predicted(c: &Case, theta: impl Fn(&Vector3<f64>, f64) -> Matrix3<f64>) -> (Mat15, Mat15) {
+    let mut k = Eskf::new(c.cfg.clone(), c.x, c.p).unwrap();
+    k.predict(&c.f_imu, &c.w_imu).unwrap();
+    let (f, w) = (c.f_imu - c.x.b_a, c.w_imu - c.x.b_g);
+    let fd = dense_fd(&c.cfg, &c.x, &f, &theta(&w, c.cfg.h));
+    (*k.covariance(), fd * c.p * fd.transpose() + dense_qd(&c.cfg))
+}
+
+fn exp_attitude(w: &Vector3<f64>, h: f64) -> Matrix3<f64> {
+    UnitQuaternion::from_scaled_axis(-w * h).to_rotation_matrix().into_inner()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+
+    /// The filter's `P⁺` equals the dense `F_d P F_dᵀ + Q_d` to rounding
+    /// (1e-12 of the standard deviations involved), is exactly symmetric, and
+    /// the control with a first-order attitude block is visibly different.
+    #[test]
+    fn predict_covariance_equals_the_dense_product(seed in any::<u64>(), h in 0.002f64..0.02) {
+        let c = case(seed, h);
+        let (got, want) = predicted(&c, exp_attitude);
+        let err = worst_scaled(&got, &want);
+        prop_assert!(err < 1e-12, "scaled disagreement {err:e}");
+        prop_assert_eq!(got, got.transpose());
+        // Control: I − h[ω]× for Exp(−hω) differs by O(h²|ω|²) ≫ rounding.
+        let (_, first_order) = predicted(&c, |w, h| Matrix3::identity() - skew(w) * h);
+        let gap = worst_scaled(&first_order, &want);
+        prop_assert!(gap > 1e3 * err.max(1e-15) && gap > 1e-10, "control gap {gap:e} vs {err:e}");
+    }
+}
+
+/// Over many steps the agreement holds as well (the dense route carried
+/// alongside, each from its own previous `P`), and rounding does not grow.
+#[test]
+fn predict_agrees_with_the_dense_route_over_a_thousand_steps() {
+    let c = case(7, 0.01);
+    let mut k = Eskf::new(c.cfg.clone(), c.x, c.p).unwrap();
+    let mut p = c.p;
+    let mut worst: f64 = 0.0;
+    for n in 0..1000 {
+        let t = n as f64 * c.cfg.h;
+        let f_imu = c.f_imu + Vector3::new((0.7 * t).sin(), (0.3 * t).cos(), 0.2 * (1.1 * t).sin());
+        let w_imu = c.w_imu * (0.5 * t).cos();
+        let x = *k.state();
+        k.predict(&f_imu, &w_imu).unwrap();
+        let (f, w) = (f_imu - x.b_a, w_imu - x.b_g);
+        let fd = dense_fd(&c.cfg, &x, &f, &exp_attitude(&w, c.cfg.h));
+        p = fd * p * fd.transpose() + dense_qd(&c.cfg);
+        p = (p + p.transpose()) * 0.5;
+        worst = worst.max(worst_scaled(k.covariance(), &p));
+    }
+    assert!(worst < 1e-11, "{worst:e}");
+}
