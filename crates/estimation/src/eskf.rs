@@ -29,9 +29,9 @@
 //! nominal and the error propagation.
 //!
 //! Updates are Joseph-form (`P ← (I − KH) P (I − KH)ᵀ + K R Kᵀ`, evaluated as
-//! its exact expansion `P − K(HP) + (KS − (HP)ᵀ)Kᵀ`, valid for any gain,
-//! without forming `I − KH`; `H` touches one 3-column block, so `HP` is a
-//! block-row product), with an optional chi-square gate on the NIS (Keel's own
+//! its exact expansion `P + N Kᵀ + K Nᵀ`, `N = ½KS − (HP)ᵀ`, valid for any
+//! gain, without forming `I − KH`, and exactly symmetric as evaluated; `H`
+//! touches one 3-column block, so `HP` is a block-row product), with an optional chi-square gate on the NIS (Keel's own
 //! [`chi2_quantile`]). After an update the error is injected into the nominal
 //! state and reset, `P ← G P Gᵀ` with `G = blkdiag(I, I, I − ½[δθ]×, I, I)`
 //! (Solà 2017, §7.2).
@@ -223,10 +223,6 @@ fn all_finite_nominal(x: &NominalState) -> bool {
     let [p, v, a, g] = [&x.p, &x.v, &x.b_a, &x.b_g].map(|u| [u.x, u.y, u.z]);
     let q = &x.q.coords;
     all_finite(&[p[0], p[1], p[2], v[0], v[1], v[2], a[0], a[1], a[2], g[0], g[1], g[2], q.x, q.y, q.z, q.w])
-}
-
-fn all_finite_state(x: &NominalState, p: &Mat15) -> bool {
-    all_finite_nominal(x) && all_finite(p.as_slice())
 }
 
 impl Eskf {
@@ -503,10 +499,21 @@ impl Eskf {
         // K = P Hᵀ S⁻¹ = (S⁻¹ H P)ᵀ.
         let k: SMatrix<f64, NE, M> = chol.solve(&hp).transpose();
         // Joseph, (I − KH) P (I − KH)ᵀ + K R Kᵀ, expanded for any K:
-        // = P − K(HP) − (HP)ᵀKᵀ + K(HPHᵀ + R)Kᵀ = P − K(HP) + (K S − (HP)ᵀ) Kᵀ.
-        let l = k * s - hp.transpose();
-        let pn = self.p - k * hp + l * k.transpose();
-        let mut pn = (pn + pn.transpose()) * 0.5;
+        // = P − K(HP) − (HP)ᵀKᵀ + K S Kᵀ = P + N Kᵀ + K Nᵀ, N = ½ K S − (HP)ᵀ.
+        // Entry (i, j) is P_ij + Σ_m (N_im K_jm + K_im N_jm), the same sum for
+        // (j, i) with its terms swapped, so P⁺ comes out exactly symmetric
+        // (whole columns: they vectorize better than the upper triangle).
+        let n = k * s * 0.5 - hp.transpose();
+        let (kc, nc) = (&k.data.0, &n.data.0);
+        let mut z: Rows = self.p.data.0;
+        for (j, col) in z.iter_mut().enumerate() {
+            for m in 0..M {
+                let (kj, nj) = (kc[m][j], nc[m][j]);
+                for ((v, ki), ni) in col.iter_mut().zip(&kc[m]).zip(&nc[m]) {
+                    *v += ni * kj + ki * nj;
+                }
+            }
+        }
         let dx = k * nu;
         let dth = dx.fixed_rows::<3>(TH).into_owned();
         let mut q = self.x.q * UnitQuaternion::from_scaled_axis(dth);
@@ -518,17 +525,34 @@ impl Eskf {
             b_a: self.x.b_a + dx.fixed_rows::<3>(BA),
             b_g: self.x.b_g + dx.fixed_rows::<3>(BG),
         };
-        // Reset: P ← G P Gᵀ, G = I except the attitude block I − ½[δθ]×.
+        // Reset: P ← G P Gᵀ, G = I except the attitude block I − ½[δθ]×:
+        // rows θ of every column, then columns θ (which sees the new rows).
         let g = Matrix3::identity() - skew(&dth) * 0.5;
-        let rows = g * pn.fixed_rows::<3>(TH);
-        pn.fixed_rows_mut::<3>(TH).copy_from(&rows);
-        let cols = pn.fixed_columns::<3>(TH) * g.transpose();
-        pn.fixed_columns_mut::<3>(TH).copy_from(&cols);
-        if !all_finite_state(&x, &pn) {
+        let g: B3 = core::array::from_fn(|i| core::array::from_fn(|j| g[(i, j)]));
+        for col in z.iter_mut() {
+            let t = [col[TH], col[TH + 1], col[TH + 2]];
+            for (c, gr) in g.iter().enumerate() {
+                col[TH + c] = gr[0] * t[0] + gr[1] * t[1] + gr[2] * t[2];
+            }
+        }
+        let t = [z[TH], z[TH + 1], z[TH + 2]];
+        for (c, gr) in g.iter().enumerate() {
+            for (i, v) in z[TH + c].iter_mut().enumerate() {
+                *v = gr[0] * t[0][i] + gr[1] * t[1][i] + gr[2] * t[2][i];
+            }
+        }
+        // Off the θθ block the row and the column passes form the same sums;
+        // inside it, (GP)Gᵀ is symmetric only to rounding: symmetrize.
+        for (a, b) in [(TH + 1, TH), (TH + 2, TH), (TH + 2, TH + 1)] {
+            let v = 0.5 * (z[a][b] + z[b][a]);
+            z[a][b] = v;
+            z[b][a] = v;
+        }
+        if !(all_finite_nominal(&x) && all_finite(z.as_flattened())) {
             return Err(EskfError::SingularInnovation);
         }
         self.x = x;
-        self.p = pn;
+        self.p.data.0 = z;
         Ok(Innovation { nu: *nu, s, nis, accepted: true })
     }
 }

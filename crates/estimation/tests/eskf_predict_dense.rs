@@ -156,3 +156,60 @@ fn predict_agrees_with_the_dense_route_over_a_thousand_steps() {
     }
     assert!(worst < 1e-11, "{worst:e}");
 }
+
+/// The Joseph update with injection and reset, dense: `K = P Hᵀ S⁻¹`,
+/// `P_J = (I − KH) P (I − KH)ᵀ + K R Kᵀ`, `δx = K ν`, then
+/// `P⁺ = G P_J Gᵀ` with `G = blkdiag(I, I, I − ½[δθ]×, I, I)`.
+fn dense_update(p: &Mat15, off: usize, nu: &Vector3<f64>, r: &Matrix3<f64>, reset: bool) -> (Mat15, Vec15) {
+    let mut h = nalgebra::SMatrix::<f64, 3, NE>::zeros();
+    h.fixed_view_mut::<3, 3>(0, off).copy_from(&Matrix3::identity());
+    let s = h * p * h.transpose() + r;
+    let k = p * h.transpose() * s.try_inverse().unwrap();
+    let ikh = Mat15::identity() - k * h;
+    let pj = ikh * p * ikh.transpose() + k * r * k.transpose();
+    let dx = k * nu;
+    let mut g = Mat15::identity();
+    if reset {
+        let dth = Vector3::new(dx[6], dx[7], dx[8]);
+        g.fixed_view_mut::<3, 3>(6, 6).copy_from(&(Matrix3::identity() - skew(&dth) * 0.5));
+    }
+    (g * pj * g.transpose(), dx)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+
+    /// GNSS position and velocity updates equal the dense Joseph update with
+    /// reset (covariance to 1e-12 of the σs, exactly symmetric; the injected
+    /// state to 1e-12 relative); control: the dense route without the reset
+    /// `G P Gᵀ` must disagree.
+    #[test]
+    fn update_equals_the_dense_joseph_form(seed in any::<u64>(), velocity in any::<bool>()) {
+        let c = case(seed, 0.01);
+        let cfg = EskfConfig { gate_probability: None, ..c.cfg.clone() };
+        let mut k = Eskf::new(cfg.clone(), c.x, c.p).unwrap();
+        let mut rng = StdRng::seed_from_u64(seed ^ 0x5eed);
+        let (off, sigma, truth) = if velocity {
+            (3, cfg.gnss_velocity_sigma, c.x.v)
+        } else {
+            (0, cfg.gnss_position_sigma, c.x.p)
+        };
+        // An innovation of a few σ of S, so the injected δθ is not negligible.
+        let y = truth + vec3(&mut rng, 3.0).component_mul(&Vector3::from(sigma));
+        let inn = if velocity { k.update_velocity(&y) } else { k.update_position(&y) }.unwrap();
+        prop_assert!(inn.accepted);
+        let r = Matrix3::from_diagonal(&Vector3::from(sigma).map(|s| s * s));
+        let (want, dx) = dense_update(&c.p, off, &(y - truth), &r, true);
+        let got = *k.covariance();
+        let err = worst_scaled(&got, &want);
+        prop_assert!(err < 1e-12, "scaled disagreement {err:e}");
+        prop_assert_eq!(got, got.transpose());
+        let x = k.state();
+        let dp = (x.p - c.x.p - Vector3::new(dx[0], dx[1], dx[2])).amax();
+        let dv = (x.v - c.x.v - Vector3::new(dx[3], dx[4], dx[5])).amax();
+        prop_assert!(dp < 1e-12 * (1.0 + c.x.p.amax()) && dv < 1e-12 * (1.0 + c.x.v.amax()), "{dp:e} {dv:e}");
+        let (no_reset, _) = dense_update(&c.p, off, &(y - truth), &r, false);
+        let gap = worst_scaled(&no_reset, &want);
+        prop_assert!(gap > 1e3 * err.max(1e-16), "control gap {gap:e} vs {err:e}");
+    }
+}
