@@ -374,10 +374,10 @@ impl Eskf {
     /// then mirrored, the diagonal ones symmetrized and `Q_d` (diagonal) added.
     /// Returned: `P⁺`'s storage, exactly symmetric.
     fn propagate(&self, k: &RowOps) -> Rows {
-        let mut wt = [[0.0; NE]; NE];
-        k.apply_upper_transposed(&self.p.data.0, &mut wt);
+        let mut w = [[0.0; NE]; NE];
+        k.apply_upper(&self.p.data.0, &mut w);
         let mut z = [[0.0; NE]; NE];
-        k.apply_lower(&wt, &mut z);
+        k.apply_lower_of_transpose(&w, &mut z);
         // z holds the lower block triangle of P⁺ᵀ (so of P⁺ by symmetry):
         // mirror the off-diagonal blocks, symmetrize the diagonal ones, add Q_d.
         for ab in 0..5 {
@@ -578,16 +578,15 @@ struct RowOps {
 }
 
 impl RowOps {
-    /// `yᵀ = F_d x` (written transposed: `y[n][row]`), block row `i` of
-    /// `F_d x` over the columns `3i..15`.
-    /// Per column `n`: `y_p = x_p + h x_v`, `y_v = x_v − hR([f]× x_θ + x_a)`,
+    /// `y = F_d x`, block row `i` over the columns `3i..15` (the upper
+    /// block triangle). Per column `n`: `y_p = x_p + h x_v`, `y_v = x_v − hR([f]× x_θ + x_a)`,
     /// `y_θ = C x_θ − h x_g`, `y_a = α_a x_a`, `y_g = α_g x_g`.
     #[inline(always)]
-    fn apply_upper_transposed(&self, x: &Rows, y: &mut Rows) {
+    fn apply_upper(&self, x: &Rows, y: &mut Rows) {
         let (h, rh, f, c, [aa, ag]) = (self.h, &self.rh, &self.f, &self.c, self.alpha);
         for n in 0..NE {
             for r in 0..3 {
-                y[n][r] = x[r][n] + h * x[3 + r][n];
+                y[r][n] = x[r][n] + h * x[3 + r][n];
             }
         }
         for n in 3..NE {
@@ -595,57 +594,58 @@ impl RowOps {
             let u =
                 [f[1] * t2 - f[2] * t1 + x[9][n], f[2] * t0 - f[0] * t2 + x[10][n], f[0] * t1 - f[1] * t0 + x[11][n]];
             for r in 0..3 {
-                y[n][3 + r] = x[3 + r][n] - (rh[r][0] * u[0] + rh[r][1] * u[1] + rh[r][2] * u[2]);
+                y[3 + r][n] = x[3 + r][n] - (rh[r][0] * u[0] + rh[r][1] * u[1] + rh[r][2] * u[2]);
             }
         }
         for n in 6..NE {
             for r in 0..3 {
-                y[n][6 + r] = c[r][0] * x[6][n] + c[r][1] * x[7][n] + c[r][2] * x[8][n] - h * x[12 + r][n];
+                y[6 + r][n] = c[r][0] * x[6][n] + c[r][1] * x[7][n] + c[r][2] * x[8][n] - h * x[12 + r][n];
             }
         }
         for n in 9..NE {
             for r in 0..3 {
-                y[n][9 + r] = aa * x[9 + r][n];
+                y[9 + r][n] = aa * x[9 + r][n];
             }
         }
         for n in 12..NE {
             for r in 0..3 {
-                y[n][12 + r] = ag * x[12 + r][n];
+                y[12 + r][n] = ag * x[12 + r][n];
             }
         }
     }
 
-    /// `y = F_d x` on the lower block triangle: block row `j` over the
-    /// columns `0..3j + 3`.
+    /// `y = F_d xᵀ` on the lower block triangle: block row `j` over the
+    /// columns `0..3j + 3`, reading `xᵀ`'s rows as `x`'s columns (strided
+    /// loads beat an explicit transpose or strided stores in pass 1).
     #[inline(always)]
-    fn apply_lower(&self, x: &Rows, y: &mut Rows) {
+    fn apply_lower_of_transpose(&self, x: &Rows, y: &mut Rows) {
         let (h, rh, f, c, [aa, ag]) = (self.h, &self.rh, &self.f, &self.c, self.alpha);
         for n in 0..3 {
             for r in 0..3 {
-                y[r][n] = x[r][n] + h * x[3 + r][n];
+                y[r][n] = x[n][r] + h * x[n][3 + r];
             }
         }
         for n in 0..6 {
-            let (t0, t1, t2) = (x[6][n], x[7][n], x[8][n]);
+            let (t0, t1, t2) = (x[n][6], x[n][7], x[n][8]);
             let u =
-                [f[1] * t2 - f[2] * t1 + x[9][n], f[2] * t0 - f[0] * t2 + x[10][n], f[0] * t1 - f[1] * t0 + x[11][n]];
+                [f[1] * t2 - f[2] * t1 + x[n][9], f[2] * t0 - f[0] * t2 + x[n][10], f[0] * t1 - f[1] * t0 + x[n][11]];
             for r in 0..3 {
-                y[3 + r][n] = x[3 + r][n] - (rh[r][0] * u[0] + rh[r][1] * u[1] + rh[r][2] * u[2]);
+                y[3 + r][n] = x[n][3 + r] - (rh[r][0] * u[0] + rh[r][1] * u[1] + rh[r][2] * u[2]);
             }
         }
         for n in 0..9 {
             for r in 0..3 {
-                y[6 + r][n] = c[r][0] * x[6][n] + c[r][1] * x[7][n] + c[r][2] * x[8][n] - h * x[12 + r][n];
+                y[6 + r][n] = c[r][0] * x[n][6] + c[r][1] * x[n][7] + c[r][2] * x[n][8] - h * x[n][12 + r];
             }
         }
         for n in 0..12 {
             for r in 0..3 {
-                y[9 + r][n] = aa * x[9 + r][n];
+                y[9 + r][n] = aa * x[n][9 + r];
             }
         }
         for n in 0..15 {
             for r in 0..3 {
-                y[12 + r][n] = ag * x[12 + r][n];
+                y[12 + r][n] = ag * x[n][12 + r];
             }
         }
     }
