@@ -22,19 +22,19 @@
 //! `δv̇ = −R[f]× δθ − R δb_a − R w_a`, `δθ̇ = −[ω]× δθ − δb_g − w_g`,
 //! `δḃ = −δb/T + w_b`; discretized as `F_d = I + hF` with the attitude block
 //! `Exp(−hω)` (exact for constant ω) and `Q_d = h G Q Gᵀ`, which is diagonal
-//! because every noise is isotropic. The propagation `F_d P F_dᵀ` is done block
-//! by block (3 × 3) on the 15 upper blocks of the symmetric `P`, skipping the
-//! zero blocks of `F_d`: 12 3 × 3 products on stack arrays instead of two
-//! 15 × 15 ones, with one rotation matrix `R(q)` per step shared by the
-//! nominal and the error propagation.
+//! because every noise is isotropic. The propagation `F_d P F_dᵀ` never forms
+//! `F_d`: it applies `F_d`'s five block rows as row operations, first to `P`
+//! (`W = F_d P`, upper block triangle only), then to `Wᵀ` (`P⁺ = F_d Wᵀ`, lower
+//! block triangle only), on stack arrays, and mirrors the result; one rotation
+//! matrix `R(q)` per step serves the nominal and the error propagation.
 //!
 //! Updates are Joseph-form (`P ← (I − KH) P (I − KH)ᵀ + K R Kᵀ`, evaluated as
 //! its exact expansion `P + N Kᵀ + K Nᵀ`, `N = ½KS − (HP)ᵀ`, valid for any
 //! gain, without forming `I − KH`, and exactly symmetric as evaluated; `H`
-//! touches one 3-column block, so `HP` is a block-row product), with an optional chi-square gate on the NIS (Keel's own
-//! [`chi2_quantile`]). After an update the error is injected into the nominal
-//! state and reset, `P ← G P Gᵀ` with `G = blkdiag(I, I, I − ½[δθ]×, I, I)`
-//! (Solà 2017, §7.2).
+//! touches one 3-column block, so `HP` is a block-row product), with an
+//! optional chi-square gate on the NIS (Keel's own [`chi2_quantile`]). After
+//! an update the error is injected into the nominal state and reset,
+//! `P ← G P Gᵀ` with `G = blkdiag(I, I, I − ½[δθ]×, I, I)` (Solà 2017, §7.2).
 //!
 //! **Earth rotation is not modelled** (nor transport rate, nor lever arms):
 //! the navigation frame is a local NED taken as inertial. The Earth rate
@@ -378,8 +378,9 @@ impl Eskf {
         k.apply_upper(&self.p.data.0, &mut w);
         let mut z = [[0.0; NE]; NE];
         k.apply_lower_of_transpose(&w, &mut z);
-        // z holds the lower block triangle of P⁺ᵀ (so of P⁺ by symmetry):
-        // mirror the off-diagonal blocks, symmetrize the diagonal ones, add Q_d.
+        // Row a of z, read as storage column a, is P⁺ down to a's diagonal
+        // block: mirror the off-diagonal blocks, symmetrize the diagonal ones,
+        // add Q_d.
         for ab in 0..5 {
             for jb in 0..ab {
                 for r in 0..3 {
@@ -574,13 +575,15 @@ struct RowOps {
     f: [f64; 3],
     /// `C = Exp(−hω)`.
     c: B3,
+    /// `α_a = 1 − h/T_a`, `α_g = 1 − h/T_g`.
     alpha: [f64; 2],
 }
 
 impl RowOps {
     /// `y = F_d x`, block row `i` over the columns `3i..15` (the upper
-    /// block triangle). Per column `n`: `y_p = x_p + h x_v`, `y_v = x_v − hR([f]× x_θ + x_a)`,
-    /// `y_θ = C x_θ − h x_g`, `y_a = α_a x_a`, `y_g = α_g x_g`.
+    /// block triangle). Per column `n`: `y_p = x_p + h x_v`,
+    /// `y_v = x_v − hR([f]× x_θ + x_a)`, `y_θ = C x_θ − h x_g`,
+    /// `y_a = α_a x_a`, `y_g = α_g x_g`.
     #[inline(always)]
     fn apply_upper(&self, x: &Rows, y: &mut Rows) {
         let (h, rh, f, c, [aa, ag]) = (self.h, &self.rh, &self.f, &self.c, self.alpha);
