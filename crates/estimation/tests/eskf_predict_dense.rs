@@ -5,13 +5,16 @@
 //! the scales a MEMS INS meets (1 m² down to 1e-10 (rad/s)²). The predict's
 //! block-structured two-pass propagation must agree to rounding; a dense route
 //! with the first-order attitude block `I − h[ω]×` (not the `Exp(−hω)` the doc
-//! states) is the control that must disagree.
+//! states) is the control that must disagree. The updates likewise: GNSS
+//! position, velocity and true heading against the textbook Joseph form
+//! `(I − KH) P (I − KH)ᵀ + K R Kᵀ` and the reset `G P Gᵀ`, formed densely;
+//! the control drops the reset.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use keel_estimation::eskf::{Mat15, NE, Vec15};
 use keel_estimation::{Eskf, EskfConfig, NominalState};
 use keel_math::skew::skew;
-use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector1, Vector3};
 use proptest::prelude::*;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -160,9 +163,13 @@ fn predict_agrees_with_the_dense_route_over_a_thousand_steps() {
 /// The Joseph update with injection and reset, dense: `K = P Hᵀ S⁻¹`,
 /// `P_J = (I − KH) P (I − KH)ᵀ + K R Kᵀ`, `δx = K ν`, then
 /// `P⁺ = G P_J Gᵀ` with `G = blkdiag(I, I, I − ½[δθ]×, I, I)`.
-fn dense_update(p: &Mat15, off: usize, nu: &Vector3<f64>, r: &Matrix3<f64>, reset: bool) -> (Mat15, Vec15) {
-    let mut h = nalgebra::SMatrix::<f64, 3, NE>::zeros();
-    h.fixed_view_mut::<3, 3>(0, off).copy_from(&Matrix3::identity());
+fn dense_update<const M: usize>(
+    p: &Mat15,
+    h: &SMatrix<f64, M, NE>,
+    nu: &SVector<f64, M>,
+    r: &SMatrix<f64, M, M>,
+    reset: bool,
+) -> (Mat15, Vec15) {
     let s = h * p * h.transpose() + r;
     let k = p * h.transpose() * s.try_inverse().unwrap();
     let ikh = Mat15::identity() - k * h;
@@ -174,6 +181,13 @@ fn dense_update(p: &Mat15, off: usize, nu: &Vector3<f64>, r: &Matrix3<f64>, rese
         g.fixed_view_mut::<3, 3>(6, 6).copy_from(&(Matrix3::identity() - skew(&dth) * 0.5));
     }
     (g * pj * g.transpose(), dx)
+}
+
+/// `H = [0 … I … 0]` with the identity at block column `off`.
+fn block_h(off: usize) -> SMatrix<f64, 3, NE> {
+    let mut h = SMatrix::<f64, 3, NE>::zeros();
+    h.fixed_view_mut::<3, 3>(0, off).copy_from(&Matrix3::identity());
+    h
 }
 
 proptest! {
@@ -199,7 +213,7 @@ proptest! {
         let inn = if velocity { k.update_velocity(&y) } else { k.update_position(&y) }.unwrap();
         prop_assert!(inn.accepted);
         let r = Matrix3::from_diagonal(&Vector3::from(sigma).map(|s| s * s));
-        let (want, dx) = dense_update(&c.p, off, &(y - truth), &r, true);
+        let (want, dx) = dense_update(&c.p, &block_h(off), &(y - truth), &r, true);
         let got = *k.covariance();
         let err = worst_scaled(&got, &want);
         prop_assert!(err < 1e-12, "scaled disagreement {err:e}");
@@ -208,8 +222,36 @@ proptest! {
         let dp = (x.p - c.x.p - Vector3::new(dx[0], dx[1], dx[2])).amax();
         let dv = (x.v - c.x.v - Vector3::new(dx[3], dx[4], dx[5])).amax();
         prop_assert!(dp < 1e-12 * (1.0 + c.x.p.amax()) && dv < 1e-12 * (1.0 + c.x.v.amax()), "{dp:e} {dv:e}");
-        let (no_reset, _) = dense_update(&c.p, off, &(y - truth), &r, false);
+        let (no_reset, _) = dense_update(&c.p, &block_h(off), &(y - truth), &r, false);
         let gap = worst_scaled(&no_reset, &want);
         prop_assert!(gap > 1e3 * err.max(1e-16), "control gap {gap:e} vs {err:e}");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    /// The one-row update (true heading) through the same Joseph and reset
+    /// code: equal to the dense route with the module doc's heading Jacobian
+    /// `∂ψ/∂δθ = [0, R₂₁R₁₃ − R₁₁R₂₃, R₁₁R₂₂ − R₂₁R₁₂] / (R₁₁² + R₂₁²)`.
+    #[test]
+    fn heading_update_equals_the_dense_joseph_form(seed in any::<u64>(), k_sigma in -3.0f64..3.0) {
+        let c = case(seed, 0.01);
+        let cfg = EskfConfig { gate_probability: None, ..c.cfg.clone() };
+        let mut k = Eskf::new(cfg.clone(), c.x, c.p).unwrap();
+        let r = *c.x.q.to_rotation_matrix().matrix();
+        let d = r[(0, 0)].powi(2) + r[(1, 0)].powi(2);
+        let mut h = SMatrix::<f64, 1, NE>::zeros();
+        h[(0, 7)] = (r[(1, 0)] * r[(0, 2)] - r[(0, 0)] * r[(1, 2)]) / d;
+        h[(0, 8)] = (r[(0, 0)] * r[(1, 1)] - r[(1, 0)] * r[(0, 1)]) / d;
+        let psi = r[(1, 0)].atan2(r[(0, 0)]);
+        let nu = k_sigma * cfg.heading_sigma;
+        let inn = k.update_heading(psi + nu).unwrap();
+        prop_assert!(inn.accepted);
+        let rr = SMatrix::<f64, 1, 1>::new(cfg.heading_sigma.powi(2));
+        let (want, _) = dense_update(&c.p, &h, &Vector1::new(nu), &rr, true);
+        let err = worst_scaled(k.covariance(), &want);
+        prop_assert!(err < 1e-12, "scaled disagreement {err:e}");
+        prop_assert_eq!(*k.covariance(), k.covariance().transpose());
     }
 }
