@@ -16,7 +16,10 @@
 //!   semi-submersibles;
 //! - [`coefficients`]: validated load-coefficient tables per relative angle
 //!   (TOML), shared by wind and [`current`] drag loads;
-//! - [`components`]: `WaveComponents`, the interface to the wave loads.
+//! - [`components`]: `WaveComponents`, the interface to the wave loads;
+//! - [`phasor`]: the rotating phasors (one complex multiply per component
+//!   per sample, re-seeded exactly) behind the fixed-grid steppers
+//!   ([`wave_loads::HorizontalWaves`], [`wind::GustStepper`]).
 //!
 //! ```
 //! use keel_environment::realization::{ElevationStepper, RealizationSpec, realize};
@@ -45,6 +48,7 @@ pub mod coefficients;
 pub mod components;
 pub mod current;
 pub mod error;
+pub mod phasor;
 mod quad;
 pub mod realization;
 pub mod spectrum;

@@ -34,6 +34,10 @@
 //! first-order renormalisation that keeps `|e^{iω_k t}| = 1` over any length
 //! of run) and forms the sums in fixed, allocation-free loops.
 //!
+//! [`HorizontalWaves`] is the DP simulation's cut of the same sums: the
+//! surge, sway and yaw motions and Newman drift and the elevation, from one
+//! shared set of rotating phasors in one pass per sample.
+//!
 //! Frames and units: body axes (x forward, y starboard, z down) about the
 //! WAMIT origin; forces N, moments N·m; motions m and rad.
 
@@ -425,6 +429,9 @@ fn dof_sums(x_re: &[f64], x_im: &[f64], d: &[f64], w_re: &[f64], w_im: &[f64]) -
     }
     (fs, prs, pis)
 }
+
+mod horizontal;
+pub use horizontal::{HorizontalWaveSample, HorizontalWaves};
 
 #[cfg(test)]
 mod tests;

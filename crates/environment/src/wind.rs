@@ -9,6 +9,7 @@
 
 use crate::EnvironmentError;
 use crate::coefficients::{CoefficientTable, LoadCoefficients, Symmetry};
+use crate::phasor::{LANES, PhasorLanes, Phasors, reduce};
 use crate::quad::simpson;
 use core::f64::consts::{FRAC_PI_2, TAU};
 use keel_math::{Entry, InvalidInput};
@@ -196,6 +197,92 @@ impl NpdGust {
     pub fn variance(&self) -> f64 {
         self.amplitude.iter().map(|a| 0.5 * a * a).sum()
     }
+
+    /// The same series on the time grid `t₀ + n h` (s): a [`GustStepper`]
+    /// that advances each component's phasor by a fixed rotation instead of
+    /// a cosine per component per sample ([`crate::phasor`]).
+    ///
+    /// # Errors
+    /// [`EnvironmentError::Invalid`] naming `t0` (not finite) or `h` (not
+    /// finite and positive).
+    pub fn stepper(&self, t0: f64, h: f64) -> Result<GustStepper, EnvironmentError> {
+        Ok(GustStepper { mean: self.mean, phasors: Phasors::new(&self.omega, &self.amplitude, &self.phase, t0, h)? })
+    }
+}
+
+/// An [`NpdGust`] sampled on a fixed time grid `t₀ + n h`: the phasors
+/// `a_k e^{i(ω_k t + φ_k)}` advanced by `e^{iω_k h}` per step and re-seeded
+/// exactly every [`Phasors::RESYNC`] steps, so the speed is within about
+/// `2.3e-13 Σ a_k` of [`NpdGust::speed`] at the same time, for any record
+/// length (tested), at about a tenth of its cost.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GustStepper {
+    mean: f64,
+    phasors: Phasors,
+}
+
+impl GustStepper {
+    /// The time (s) of the next sample.
+    pub fn time(&self) -> f64 {
+        self.phasors.time()
+    }
+
+    /// The phasor bank (e.g. to change its step with
+    /// [`Phasors::set_step`]).
+    pub fn phasors_mut(&mut self) -> &mut Phasors {
+        &mut self.phasors
+    }
+
+    /// The wind speed `U(z) + u(t)` (m/s, floored at zero) at
+    /// [`GustStepper::time`], then advances one step.
+    pub fn next_speed(&mut self) -> f64 {
+        let gust = pulp::Arch::new().dispatch(SumAndRotate(self.phasors.lanes_mut()));
+        self.phasors.stepped();
+        (self.mean + gust).max(0.0)
+    }
+}
+
+/// `Σ Re w_k`, then each phasor rotated one step: one pass, as a pulp
+/// operation (its `with_simd` is inlined into pulp's `#[target_feature]`
+/// entry point); explicit lanes, reduced in a fixed order.
+struct SumAndRotate<'a>(&'a mut [PhasorLanes]);
+
+impl pulp::WithSimd for SumAndRotate<'_> {
+    type Output = f64;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) -> f64 {
+        if S::F64_LANES == LANES
+            && let Some(sum) = sum_and_rotate_lanes(simd, self.0)
+        {
+            return sum;
+        }
+        let mut acc = [0.0; LANES];
+        for c in self.0 {
+            for (a, r) in acc.iter_mut().zip(&c.re) {
+                *a += r;
+            }
+            c.rotate();
+        }
+        reduce(&acc)
+    }
+}
+
+/// [`SumAndRotate`] on four-lane registers (the same operations per lane,
+/// so the same bits); `None`, before touching anything, if `S` does not have
+/// four `f64` lanes.
+#[inline(always)]
+fn sum_and_rotate_lanes<S: pulp::Simd>(simd: S, lanes: &mut [PhasorLanes]) -> Option<f64> {
+    use pulp::bytemuck::try_cast;
+    let mut acc: S::f64s = try_cast([0.0; LANES]).ok()?;
+    for c in lanes {
+        let (re, im): (S::f64s, S::f64s) = (try_cast(c.re).ok()?, try_cast(c.im).ok()?);
+        let (rr, ri): (S::f64s, S::f64s) = (try_cast(c.rot_re).ok()?, try_cast(c.rot_im).ok()?);
+        acc = simd.add_f64s(acc, re);
+        c.re = try_cast(simd.sub_f64s(simd.mul_f64s(re, rr), simd.mul_f64s(im, ri))).ok()?;
+        c.im = try_cast(simd.add_f64s(simd.mul_f64s(re, ri), simd.mul_f64s(im, rr))).ok()?;
+    }
+    Some(reduce(&try_cast::<S::f64s, [f64; LANES]>(acc).ok()?))
 }
 
 /// Blendermann's (1994) ship types, with the coefficients of his Table as

@@ -58,14 +58,29 @@ fn dp_closed_loop_step_manoeuvre(c: &mut Criterion) {
 /// GNSS + gyrocompass with noise and the freeze monitor, passive observer,
 /// PID, constrained allocation, four thrusters, 6-DOF rig RK4.
 fn dp_weather_step(c: &mut Criterion) {
-    let cfg = ThrusterConfig {
+    let mut lp = weather_config(AllocatorKind::Constrained).build().unwrap();
+    c.bench_function("dp_weather_step", |b| b.iter(|| black_box(&mut lp).step().unwrap()));
+}
+
+/// `dp_weather_step` with the pseudo-inverse allocator in place of the
+/// constrained one: the cost of everything in the weather step except the
+/// constrained solve (environment, rig, sensors, observer, PID, reference
+/// model, the thrusters), plus one pseudo-inverse allocation.
+fn dp_weather_step_pinv(c: &mut Criterion) {
+    let mut lp = weather_config(AllocatorKind::PseudoInverse).build().unwrap();
+    c.bench_function("dp_weather_step_pinv", |b| b.iter(|| black_box(&mut lp).step().unwrap()));
+}
+
+/// The weather loop's defaults (`[environment]`, `[observer]`, `[sensors]`
+/// and the top-level keys) with the given allocator.
+fn weather_config(allocator: AllocatorKind) -> ThrusterConfig {
+    ThrusterConfig {
+        allocator,
         environment: Some(EnvironmentConfig::default()),
         observer: Some(ObserverConfig::default()),
         sensors: Some(SensorConfig::default()),
         ..ThrusterConfig::default()
-    };
-    let mut lp = cfg.build().unwrap();
-    c.bench_function("dp_weather_step", |b| b.iter(|| black_box(&mut lp).step().unwrap()));
+    }
 }
 
 fn rig_rk4_step(c: &mut Criterion) {
@@ -88,5 +103,12 @@ fn rig_rk4_step(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, dp_closed_loop_step, dp_closed_loop_step_manoeuvre, dp_weather_step, rig_rk4_step);
+criterion_group!(
+    benches,
+    dp_closed_loop_step,
+    dp_closed_loop_step_manoeuvre,
+    dp_weather_step,
+    dp_weather_step_pinv,
+    rig_rk4_step
+);
 criterion_main!(benches);

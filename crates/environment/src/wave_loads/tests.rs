@@ -2,6 +2,7 @@
 use super::*;
 use approx::assert_relative_eq;
 use keel_models::wamit::semisub;
+use nalgebra::Vector3;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use std::f64::consts::{PI, TAU};
@@ -199,4 +200,148 @@ fn bad_input_is_refused_and_leaves_the_loads_unchanged() {
     // A calm sea is no load.
     let mut calm = WaveLoads::new(&v, &WaveComponents::default(), 0.1).unwrap();
     assert_eq!(calm.step().total(), Vector6::zeros());
+}
+
+/// Channel scales of [`HorizontalWaves`]: `Σ |ξ_i| a` per motion DOF,
+/// `(Σ |D_i| a)(Σ a)` per drift DOF, and `Σ a` for the elevation, at the pose:
+/// the sizes the stepped sums are compared relative to (a sum can cross zero).
+fn horizontal_scales(loads: &WaveLoads) -> ([f64; 3], [f64; 3], f64) {
+    let n = loads.omega.len();
+    let (mut m, mut d, mut a) = ([0.0; 3], [0.0; 3], 0.0);
+    for k in 0..n {
+        let ak = loads.amplitude[k];
+        a += ak;
+        for (j, i) in [0, 1, 5].into_iter().enumerate() {
+            m[j] += loads.m_re[i * n + k].hypot(loads.m_im[i * n + k]) * ak;
+            d[j] += loads.d[i * n + k].abs() * ak;
+        }
+    }
+    (m, d.map(|x| x * a), a)
+}
+
+/// The deep-water elevation at `(north, east)` with the vessel's `g` (which
+/// the phases of [`WaveLoads`] use), summed directly.
+fn elevation_at(loads: &WaveLoads, w: &WaveComponents, north: f64, east: f64, t: f64) -> f64 {
+    (0..w.len())
+        .map(|k| {
+            let kappa = w.omega[k] * w.omega[k] / loads.g;
+            let (sb, cb) = w.direction[k].sin_cos();
+            w.amplitude[k] * (w.omega[k] * t + kappa * (north * cb + east * sb) + w.phase[k]).cos()
+        })
+        .sum()
+}
+
+/// Largest relative difference of two horizontal samples against the scales.
+fn horizontal_error(a: &HorizontalWaveSample, b: &HorizontalWaveSample, s: &([f64; 3], [f64; 3], f64)) -> f64 {
+    let (ma, mb) = (a.motion.unwrap(), b.motion.unwrap());
+    let mut e = (a.elevation - b.elevation).abs() / s.2;
+    for j in 0..3 {
+        e = e.max((ma[j] - mb[j]).abs() / s.0[j]);
+        e = e.max((a.slow_drift[j] - b.slow_drift[j]).abs() / s.1[j]);
+    }
+    e
+}
+
+/// A 200-component JONSWAP-like field at 10 Hz: after 10⁵ steps (10⁴ s, ω t up
+/// to 2e4 rad) the stepped motions, Newman drift and elevation agree with the
+/// direct evaluation to 1e-9 of each channel's scale (measured: about 1e-12,
+/// the direct evaluation's own rounding of ω t). At every checked step of the
+/// first ten minutes they also equal the 6-DOF [`WaveLoads`] stepper's surge,
+/// sway and yaw (its drift and motions, a different recursion) to 1e-11.
+#[test]
+fn horizontal_waves_match_direct_evaluation_after_1e5_steps() {
+    let waves = commensurate(200, 0.0071, 1.0, 0.8, 3);
+    let v = vessel();
+    let mut sea = HorizontalWaves::new(&v, &waves, 0.1).unwrap();
+    sea.set_pose(-5.0, 8.0, 0.3).unwrap();
+    let mut six = WaveLoads::new(&v, &waves, 0.1).unwrap();
+    six.set_pose(-5.0, 8.0, 0.3).unwrap();
+    let scales = horizontal_scales(&sea.loads);
+    let mut worst = 0.0_f64;
+    for k in 0..100_000u32 {
+        if k % 9973 == 0 {
+            let direct = sea.evaluate(sea.time()).unwrap();
+            let s = sea.next_sample();
+            worst = worst.max(horizontal_error(&s, &direct, &scales));
+        } else {
+            sea.next_sample();
+        }
+        if k < 6000 {
+            let m = six.motions().unwrap();
+            let l = six.step();
+            if k % 97 == 0 {
+                let d = sea.evaluate(f64::from(k) * 0.1).unwrap();
+                let from_six = HorizontalWaveSample {
+                    motion: Some(Vector3::new(m[0], m[1], m[5])),
+                    slow_drift: Vector3::new(l.slow_drift[0], l.slow_drift[1], l.slow_drift[5]),
+                    mean_drift: d.mean_drift,
+                    elevation: d.elevation,
+                };
+                assert!(horizontal_error(&from_six, &d, &scales) < 1e-11, "6-DOF stepper at step {k}");
+            }
+        }
+    }
+    let t = sea.time();
+    assert!((t - 1e4).abs() < 1e-9);
+    let direct = sea.evaluate(t).unwrap();
+    let s = sea.next_sample();
+    worst = worst.max(horizontal_error(&s, &direct, &scales));
+    println!("largest relative difference stepped vs direct over 1e5 steps: {worst:.2e}");
+    assert!(worst < 1e-9, "{worst}");
+    // The elevation is the one at the pose's position.
+    let z = elevation_at(&sea.loads, &waves, -5.0, 8.0, t + 0.1);
+    assert!((sea.next_sample().elevation - z).abs() < 1e-9 * scales.2);
+}
+
+/// Moving the vessel shifts every phase by `κ_k (N cos β_k + E sin β_k)` at
+/// the current time, and turning it changes the coefficients: after both,
+/// the stepped samples still equal the direct ones, and the elevation is the
+/// deep-water one at the new position. Control: the mean drift really changes
+/// with the heading, so the recomputation matters.
+#[test]
+fn horizontal_waves_follow_a_new_pose() {
+    let waves = commensurate(120, 0.011, 0.6, 0.5, 9);
+    let v = vessel();
+    let mut sea = HorizontalWaves::new(&v, &waves, 0.1).unwrap();
+    let scales = horizontal_scales(&sea.loads);
+    for _ in 0..1234 {
+        sea.next_sample();
+    }
+    let before = sea.next_sample().mean_drift;
+    sea.set_pose(40.0, -25.0, 1.1).unwrap();
+    assert_eq!(sea.pose(), [40.0, -25.0, 1.1]);
+    for _ in 0..500 {
+        let t = sea.time();
+        let d = sea.evaluate(t).unwrap();
+        let s = sea.next_sample();
+        assert!(horizontal_error(&s, &d, &scales) < 1e-11, "at {t}");
+        assert!((s.elevation - elevation_at(&sea.loads, &waves, 40.0, -25.0, t)).abs() < 1e-10 * scales.2);
+    }
+    let after = sea.next_sample().mean_drift;
+    assert!((after - before).norm() > 0.05 * before.norm(), "control: {before} vs {after}");
+    // Bad poses are refused and leave the waves unchanged.
+    let at = sea.time();
+    assert!(sea.set_pose(f64::NAN, 0.0, 0.0).is_err());
+    assert_eq!(sea.pose(), [40.0, -25.0, 1.1]);
+    assert_eq!(sea.time(), at);
+    assert!(sea.evaluate(f64::NAN).is_err());
+}
+
+/// A change of the step size rebuilds the rotations: the samples after it
+/// are those of the new grid.
+#[test]
+fn horizontal_waves_take_a_new_step_size() {
+    let waves = commensurate(50, 0.02, 0.2, 0.3, 4);
+    let mut sea = HorizontalWaves::new(&vessel(), &waves, 0.1).unwrap();
+    let scales = horizontal_scales(&sea.loads);
+    for _ in 0..100 {
+        sea.next_sample();
+    }
+    sea.phasors_mut().set_step(0.25).unwrap();
+    for k in 0..400 {
+        let t = 10.0 + 0.25 * f64::from(k);
+        assert!((sea.time() - t).abs() < 1e-12);
+        let d = sea.evaluate(t).unwrap();
+        assert!(horizontal_error(&sea.next_sample(), &d, &scales) < 1e-11);
+    }
 }

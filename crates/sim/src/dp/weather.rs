@@ -25,6 +25,23 @@
 //!   (which has no frequency-dependent added mass). The wave coefficients are
 //!   computed for the set-point position and the heading, and recomputed when
 //!   the heading has moved more than 1° (O(N) look-ups, rare in DP).
+//!
+//!   Every sum of components is stepped on the loop's grid `t = k h`, one
+//!   sample per [`ThrusterDp::step`](super::ThrusterDp::step): the gust by
+//!   [`GustStepper`] and the waves by [`HorizontalWaves`], whose rotating
+//!   phasors (one complex multiply per component per sample, re-seeded
+//!   exactly every 1024 samples) give the surge, sway and yaw motions, the
+//!   Newman drift and the elevation in one pass, with no cosine per component
+//!   ([`keel_environment::phasor`]).
+//!
+//!   The environmental loads are a **zero-order hold** at the sample: wind
+//!   (at the start-of-step relative velocity), drift and the extra load are
+//!   evaluated once per sample and held over the RK4 stages of the rig's
+//!   step, like the thrust. The current is not held: it enters through the
+//!   rig's relative-velocity damping at each stage. The gust (energy below
+//!   0.5 Hz) and the slow drift (difference frequencies, well below the 5 Hz
+//!   Nyquist rate of a 10 Hz loop) change little over a step, so the hold is
+//!   the sampled-data model a DP computer applies anyway.
 //! - **Sensors** (keel-estimation's [`DpReferences`]): GNSS position and
 //!   gyrocompass heading of the total (LF + WF) pose with seeded white noise;
 //!   scripted GNSS loss, freeze and outliers; a [`ReferenceMonitor`] drops
@@ -46,10 +63,10 @@ use crate::{Runner, Sample, Sink};
 use keel_allocation::MAX_THRUSTERS;
 use keel_environment::WaveComponents;
 use keel_environment::coefficients::{LoadCoefficients, relative_flow};
-use keel_environment::realization::{ElevationStepper, RealizationSpec, realize};
+use keel_environment::realization::{RealizationSpec, realize};
 use keel_environment::spectrum::{Jonswap, Normalisation, Spectrum};
-use keel_environment::wave_loads::WaveLoads;
-use keel_environment::wind::{NpdGust, RHO_AIR, SemiSubmersibleWind};
+use keel_environment::wave_loads::HorizontalWaves;
+use keel_environment::wind::{GustStepper, NpdGust, RHO_AIR, SemiSubmersibleWind};
 use keel_estimation::dp_sensors::{DpMeasurement, DpReferences, ReferenceMonitor};
 use keel_estimation::passive::{DpEstimate, DpState, Mat15, PassiveObserver, PassiveTuning};
 use keel_estimation::wave_ekf::{WaveEkf, WaveEkfConfig};
@@ -240,7 +257,8 @@ pub struct EnvLoads {
     /// First-order wave-frequency motion `η_w` (m, m, rad; NED) superposed on
     /// the LF pose.
     pub eta_w: Vector3<f64>,
-    /// Wave elevation at the origin (m).
+    /// Wave elevation (m) at the set-point's position, where the wave
+    /// coefficients are evaluated.
     pub elevation: f64,
     /// Wind speed at 10 m, mean + gust (m/s).
     pub wind_speed: f64,
@@ -254,11 +272,11 @@ impl EnvLoads {
     }
 }
 
-/// The wave part: loads, elevation and the pose their coefficients hold for.
+/// The wave part: motions, drift and elevation on the loop's grid, and the
+/// position their coefficients hold for.
 #[derive(Debug, Clone)]
 struct Waves {
-    loads: WaveLoads,
-    elevation: ElevationStepper,
+    sea: HorizontalWaves,
     /// Position the coefficients are computed at (the set-point's).
     at: [f64; 2],
 }
@@ -280,7 +298,7 @@ pub struct Weather {
     wind: LoadCoefficients,
     wind_mean: f64,
     wind_from: f64,
-    gust: Option<NpdGust>,
+    gust: Option<GustStepper>,
     waves: Option<Waves>,
     extra: Vector3<f64>,
     d3: Matrix3<f64>,
@@ -343,7 +361,9 @@ impl Weather {
         let env_err = |key: &str, e: keel_environment::EnvironmentError| config_error(key, e.to_string());
         let wind = SemiSubmersibleWind::exam_rig().coefficients()?;
         let gust = if env.gusts && env.wind_speed > 0.0 {
-            Some(NpdGust::new(env.wind_speed, 10.0, 64, 1e-3, 0.5, env.seed).map_err(|e| env_err("environment", e))?)
+            let g =
+                NpdGust::new(env.wind_speed, 10.0, 64, 1e-3, 0.5, env.seed).map_err(|e| env_err("environment", e))?;
+            Some(g.stepper(0.0, h)?)
         } else {
             None
         };
@@ -365,10 +385,10 @@ impl Weather {
             let spec = RealizationSpec::long_crested(&sea, env.wave_components, env.wave_direction_deg.to_radians());
             let comps: WaveComponents = realize(&sea, &spec, env.seed).map_err(|e| env_err("environment", e))?;
             let vessel = exam_rig_hydrodynamics().map_err(|e| config_error("environment", e.to_string()))?;
-            let mut loads = WaveLoads::new(&vessel, &comps, h)?;
+            let mut sea = HorizontalWaves::new(&vessel, &comps, h)?;
             let at = [cfg.setpoint[0], cfg.setpoint[1]];
-            loads.set_pose(at[0], at[1], cfg.eta0[5])?;
-            Some(Waves { loads, elevation: ElevationStepper::new(&comps, 0.0, h)?, at })
+            sea.set_pose(at[0], at[1], cfg.eta0[5])?;
+            Some(Waves { sea, at })
         } else {
             None
         };
@@ -477,8 +497,8 @@ impl Weather {
         let eta = Vector3::new(x[0], x[1], psi);
         let nu = Vector3::new(u, v, x[11]);
         // Environment.
-        let speed = match &self.gust {
-            Some(g) => g.speed(t),
+        let speed = match &mut self.gust {
+            Some(g) => g.next_speed(),
             None => self.wind_mean,
         };
         let wind = if speed > 0.0 {
@@ -489,17 +509,17 @@ impl Weather {
         };
         let (mut drift, mut eta_w, mut elevation) = (self.extra, Vector3::zeros(), 0.0);
         if let Some(w) = &mut self.waves {
-            let pose = w.loads.pose();
+            let pose = w.sea.pose();
             if ssa(psi - pose[2]).abs() > 1f64.to_radians() {
-                w.loads.set_pose(w.at[0], w.at[1], psi)?;
+                w.sea.set_pose(w.at[0], w.at[1], psi)?;
             }
-            if let Some(m) = w.loads.motions() {
+            let l = w.sea.next_sample();
+            if let Some(m) = l.motion {
                 let (s, c) = psi.sin_cos();
-                eta_w = Vector3::new(c * m[0] - s * m[1], s * m[0] + c * m[1], m[5]);
+                eta_w = Vector3::new(c * m[0] - s * m[1], s * m[0] + c * m[1], m[2]);
             }
-            let l = w.loads.step();
-            drift += Vector3::new(l.slow_drift[0], l.slow_drift[1], l.slow_drift[5]);
-            elevation = w.elevation.next_elevation();
+            drift += l.slow_drift;
+            elevation = l.elevation;
         }
         let r = yaw3(psi);
         let current = self.d3 * (r.transpose() * current_n);
@@ -719,7 +739,7 @@ crate::sample! {
         current_y: "N",
         /// Current load, yaw (N·m).
         current_n: "N m",
-        /// Wave elevation at the origin (m).
+        /// Wave elevation at the set-point's position (m).
         zeta: "m",
         /// Wind speed at 10 m, mean + gust (m/s).
         wind_speed: "m/s",
