@@ -6,7 +6,7 @@
 //!   - wind: the 1-hour mean `U₁₀` at 10 m plus NPD (Frøya) gusts
 //!     (ISO 19901-1 §A.6.3.2, DNV-RP-C205 §2.3.3; [`NpdGust`], 64 components
 //!     on 0.001–0.5 Hz), relative to the rig's velocity
-//!     ([`relative_flow`]), load `½ ρ_a V_r² A C(γ_r)` with the exam rig's
+//!     ([`relative_flow`](keel_environment::coefficients::relative_flow)), load `½ ρ_a V_r² A C(γ_r)` with the exam rig's
 //!     coefficients ([`SemiSubmersibleWind::exam_rig`]);
 //!   - waves: a long-crested JONSWAP realization (`H_s`, `T_p`, γ) of
 //!     `wave_components` components; first-order wave-frequency **motions**
@@ -62,7 +62,7 @@ use super::{DpError, config_error};
 use crate::{Runner, Sample, Sink};
 use keel_allocation::MAX_THRUSTERS;
 use keel_environment::WaveComponents;
-use keel_environment::coefficients::{LoadCoefficients, relative_flow};
+use keel_environment::coefficients::LoadCoefficients;
 use keel_environment::realization::{RealizationSpec, realize};
 use keel_environment::spectrum::{Jonswap, Normalisation, Spectrum};
 use keel_environment::wave_loads::HorizontalWaves;
@@ -297,7 +297,8 @@ pub struct Weather {
     h: f64,
     wind: LoadCoefficients,
     wind_mean: f64,
-    wind_from: f64,
+    /// `(sin, cos)` of the direction the wind comes from.
+    wind_from: (f64, f64),
     gust: Option<GustStepper>,
     waves: Option<Waves>,
     extra: Vector3<f64>,
@@ -337,6 +338,18 @@ fn window(key: &str, w: Option<[f64; 2]>) -> Result<(), DpError> {
         return Err(config_error(key, format!("must be [start, end] with 0 ≤ start < end (s), got [{a}, {b}]")));
     }
     Ok(())
+}
+
+/// The relative wind `(V_r, γ_r)` of
+/// [`relative_flow`](keel_environment::coefficients::relative_flow) from the sines and
+/// cosines of the wind's direction of origin β and the heading ψ:
+/// `sin, cos(β − ψ)` by the angle difference, then `V_r = √(u_r² + v_r²)` and
+/// `γ_r = atan2(−v_r, −u_r)` with keel-math's `atan2` — the same formula with
+/// no trigonometric call but one `atan2`.
+fn relative_wind(speed: f64, (sb, cb): (f64, f64), (sp, cp): (f64, f64), u: f64, v: f64) -> (f64, f64) {
+    let (s, c) = (sb * cp - cb * sp, cb * cp + sb * sp);
+    let (ur, vr) = (-speed * c - u, -speed * s - v);
+    ((ur * ur + vr * vr).sqrt(), keel_math::trig::atan2(-vr, -ur))
 }
 
 fn inside(w: Option<[f64; 2]>, t: f64) -> bool {
@@ -448,7 +461,7 @@ impl Weather {
             h,
             wind,
             wind_mean: env.wind_speed,
-            wind_from: env.wind_direction_deg.to_radians(),
+            wind_from: keel_math::trig::sin_cos(env.wind_direction_deg.to_radians()),
             gust,
             waves,
             extra: Vector3::from(env.extra_load),
@@ -496,13 +509,15 @@ impl Weather {
         let (psi, u, v) = (x[5], x[6], x[7]);
         let eta = Vector3::new(x[0], x[1], psi);
         let nu = Vector3::new(u, v, x[11]);
-        // Environment.
+        // Environment; one sin/cos of the heading serves the relative wind,
+        // the WF motion's rotation to NED and the current's to the body.
+        let (sp, cp) = keel_math::trig::sin_cos(psi);
         let speed = match &mut self.gust {
             Some(g) => g.next_speed(),
             None => self.wind_mean,
         };
         let wind = if speed > 0.0 {
-            let (vr, gamma) = relative_flow(speed, self.wind_from, psi, u, v);
+            let (vr, gamma) = relative_wind(speed, self.wind_from, (sp, cp), u, v);
             self.wind.load(RHO_AIR, vr, gamma)?
         } else {
             Vector3::zeros()
@@ -515,14 +530,15 @@ impl Weather {
             }
             let l = w.sea.next_sample();
             if let Some(m) = l.motion {
-                let (s, c) = psi.sin_cos();
-                eta_w = Vector3::new(c * m[0] - s * m[1], s * m[0] + c * m[1], m[2]);
+                eta_w = Vector3::new(cp * m[0] - sp * m[1], sp * m[0] + cp * m[1], m[2]);
             }
             drift += l.slow_drift;
             elevation = l.elevation;
         }
-        let r = yaw3(psi);
-        let current = self.d3 * (r.transpose() * current_n);
+        // Rᵀ(ψ) V_c.
+        let vc =
+            Vector3::new(cp * current_n[0] + sp * current_n[1], cp * current_n[1] - sp * current_n[0], current_n[2]);
+        let current = self.d3 * vc;
         self.loads = EnvLoads { wind, wave_drift: drift, current, eta_w, elevation, wind_speed: speed };
         // Sensors.
         let mut y = self.refs.sample(&mut self.rng, &eta, &eta_w);
@@ -881,4 +897,34 @@ pub fn run_weather_into(
         estimate_error_max: m_est,
         heading_estimate_error_rms: (s_psi / c).sqrt(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::relative_wind;
+    use keel_environment::coefficients::relative_flow;
+    use keel_math::ssa;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The trig-free relative wind equals keel-environment's
+        /// `relative_flow` to 1e-12 (speed, relative) and 1e-9 rad (angle).
+        /// Control: the wind seen from the opposite heading is not the same.
+        #[test]
+        fn relative_wind_is_relative_flow(
+            speed in 0.0..40.0f64, beta in -7.0..7.0f64, psi in -7.0..7.0f64, u in -3.0..3.0f64, v in -3.0..3.0f64,
+        ) {
+            let (vr, g) = relative_flow(speed, beta, psi, u, v);
+            let sc = |x: f64| keel_math::trig::sin_cos(x);
+            let (vr2, g2) = relative_wind(speed, sc(beta), sc(psi), u, v);
+            prop_assert!((vr - vr2).abs() <= 1e-12 * vr.max(1.0));
+            if vr > 1e-6 {
+                prop_assert!(ssa(g - g2).abs() <= 1e-9, "{} vs {}", g, g2);
+            }
+            let (_, g_back) = relative_wind(speed, sc(beta), sc(psi + std::f64::consts::PI), u, v);
+            if speed > 5.0 + u.hypot(v) {
+                prop_assert!(ssa(g_back - g).abs() > 0.1);
+            }
+        }
+    }
 }
