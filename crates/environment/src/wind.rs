@@ -227,10 +227,15 @@ impl GustStepper {
         self.phasors.time()
     }
 
-    /// The phasor bank (e.g. to change its step with
-    /// [`Phasors::set_step`]).
-    pub fn phasors_mut(&mut self) -> &mut Phasors {
-        &mut self.phasors
+    /// Changes the step to `h` (s) from the current time on
+    /// ([`Phasors::set_step`]: the rotations are rebuilt and the phasors
+    /// re-seeded).
+    ///
+    /// # Errors
+    /// [`EnvironmentError::Invalid`] naming `h` if it is not finite and
+    /// positive; the stepper is then unchanged.
+    pub fn set_step(&mut self, h: f64) -> Result<(), EnvironmentError> {
+        self.phasors.set_step(h)
     }
 
     /// The wind speed `U(z) + u(t)` (m/s, floored at zero) at

@@ -279,4 +279,12 @@ fn gust_stepper_matches_the_direct_series() {
     assert!(off > 1e-4, "control: {off}");
     assert!(gust.stepper(f64::NAN, 0.1).is_err());
     assert!(gust.stepper(0.0, 0.0).is_err());
+    // A new step continues the series on the new grid.
+    let t = s.time();
+    s.set_step(0.05).unwrap();
+    assert!(s.set_step(f64::NAN).is_err());
+    for k in 0..100u32 {
+        let tk = t + 0.05 * f64::from(k);
+        assert!((s.next_speed() - gust.speed(tk)).abs() < 1e-9 * scale, "at {tk}");
+    }
 }

@@ -142,9 +142,15 @@ impl HorizontalWaves {
         self.phasors.time()
     }
 
-    /// The phasor bank (e.g. to change its step with [`Phasors::set_step`]).
-    pub fn phasors_mut(&mut self) -> &mut Phasors {
-        &mut self.phasors
+    /// Changes the sample time to `h` (s) from the current time on
+    /// ([`Phasors::set_step`]: the rotations are rebuilt and the phasors
+    /// re-seeded, so the next samples are those of the new grid).
+    ///
+    /// # Errors
+    /// [`EnvironmentError::Invalid`] naming `h` if it is not finite and
+    /// positive; the waves are then unchanged.
+    pub fn set_step(&mut self, h: f64) -> Result<(), EnvironmentError> {
+        self.phasors.set_step(h)
     }
 
     /// Whether the vessel has motion RAOs (otherwise

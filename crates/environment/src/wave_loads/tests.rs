@@ -337,7 +337,8 @@ fn horizontal_waves_take_a_new_step_size() {
     for _ in 0..100 {
         sea.next_sample();
     }
-    sea.phasors_mut().set_step(0.25).unwrap();
+    sea.set_step(0.25).unwrap();
+    assert!(sea.set_step(-1.0).is_err());
     for k in 0..400 {
         let t = 10.0 + 0.25 * f64::from(k);
         assert!((sea.time() - t).abs() < 1e-12);
