@@ -53,10 +53,12 @@ fn dp_closed_loop_step_manoeuvre(c: &mut Criterion) {
 }
 
 /// One full 10 Hz step of the DP loop in weather (issue #17): NPD gust
-/// (64 components) and relative wind load, 200-component JONSWAP waves (WF
-/// motions from the RAOs, first-order and Newman slow-drift sums, elevation),
-/// GNSS + gyrocompass with noise and the freeze monitor, passive observer,
-/// PID, constrained allocation, four thrusters, 6-DOF rig RK4.
+/// (64 components) and relative wind load, 200-component JONSWAP waves (surge,
+/// sway and yaw WF motions from the RAOs, Newman slow drift and the
+/// elevation, from shared rotating phasors in one pass), GNSS + gyrocompass
+/// with noise and the freeze monitor, passive observer, reference model, PID,
+/// constrained allocation, four thrusters, 6-DOF rig RK4 with the
+/// environmental loads held over the step.
 fn dp_weather_step(c: &mut Criterion) {
     let mut lp = weather_config(AllocatorKind::Constrained).build().unwrap();
     c.bench_function("dp_weather_step", |b| b.iter(|| black_box(&mut lp).step().unwrap()));
