@@ -6,7 +6,7 @@
 //!   - wind: the 1-hour mean `U₁₀` at 10 m plus NPD (Frøya) gusts
 //!     (ISO 19901-1 §A.6.3.2, DNV-RP-C205 §2.3.3; [`NpdGust`], 64 components
 //!     on 0.001–0.5 Hz), relative to the rig's velocity
-//!     ([`relative_flow`]), load `½ ρ_a V_r² A C(γ_r)` with the exam rig's
+//!     ([`relative_flow`](keel_environment::coefficients::relative_flow)), load `½ ρ_a V_r² A C(γ_r)` with the exam rig's
 //!     coefficients ([`SemiSubmersibleWind::exam_rig`]);
 //!   - waves: a long-crested JONSWAP realization (`H_s`, `T_p`, γ) of
 //!     `wave_components` components; first-order wave-frequency **motions**
@@ -25,6 +25,23 @@
 //!   (which has no frequency-dependent added mass). The wave coefficients are
 //!   computed for the set-point position and the heading, and recomputed when
 //!   the heading has moved more than 1° (O(N) look-ups, rare in DP).
+//!
+//!   Every sum of components is stepped on the loop's grid `t = k h`, one
+//!   sample per [`ThrusterDp::step`](super::ThrusterDp::step): the gust by
+//!   [`GustStepper`] and the waves by [`HorizontalWaves`], whose rotating
+//!   phasors (one complex multiply per component per sample, re-seeded
+//!   exactly every 1024 samples) give the surge, sway and yaw motions, the
+//!   Newman drift and the elevation in one pass, with no cosine per component
+//!   ([`keel_environment::phasor`]).
+//!
+//!   The environmental loads are a **zero-order hold** at the sample: wind
+//!   (at the start-of-step relative velocity), drift and the extra load are
+//!   evaluated once per sample and held over the RK4 stages of the rig's
+//!   step, like the thrust. The current is not held: it enters through the
+//!   rig's relative-velocity damping at each stage. The gust (energy below
+//!   0.5 Hz) and the slow drift (difference frequencies, well below the 5 Hz
+//!   Nyquist rate of a 10 Hz loop) change little over a step, so the hold is
+//!   the sampled-data model a DP computer applies anyway.
 //! - **Sensors** (keel-estimation's [`DpReferences`]): GNSS position and
 //!   gyrocompass heading of the total (LF + WF) pose with seeded white noise;
 //!   scripted GNSS loss, freeze and outliers; a [`ReferenceMonitor`] drops
@@ -45,11 +62,11 @@ use super::{DpError, config_error};
 use crate::{Runner, Sample, Sink};
 use keel_allocation::MAX_THRUSTERS;
 use keel_environment::WaveComponents;
-use keel_environment::coefficients::{LoadCoefficients, relative_flow};
-use keel_environment::realization::{ElevationStepper, RealizationSpec, realize};
+use keel_environment::coefficients::LoadCoefficients;
+use keel_environment::realization::{RealizationSpec, realize};
 use keel_environment::spectrum::{Jonswap, Normalisation, Spectrum};
-use keel_environment::wave_loads::WaveLoads;
-use keel_environment::wind::{NpdGust, RHO_AIR, SemiSubmersibleWind};
+use keel_environment::wave_loads::HorizontalWaves;
+use keel_environment::wind::{GustStepper, NpdGust, RHO_AIR, SemiSubmersibleWind};
 use keel_estimation::dp_sensors::{DpMeasurement, DpReferences, ReferenceMonitor};
 use keel_estimation::passive::{DpEstimate, DpState, Mat15, PassiveObserver, PassiveTuning};
 use keel_estimation::wave_ekf::{WaveEkf, WaveEkfConfig};
@@ -240,7 +257,8 @@ pub struct EnvLoads {
     /// First-order wave-frequency motion `η_w` (m, m, rad; NED) superposed on
     /// the LF pose.
     pub eta_w: Vector3<f64>,
-    /// Wave elevation at the origin (m).
+    /// Wave elevation (m) at the set-point's position, where the wave
+    /// coefficients are evaluated.
     pub elevation: f64,
     /// Wind speed at 10 m, mean + gust (m/s).
     pub wind_speed: f64,
@@ -254,11 +272,11 @@ impl EnvLoads {
     }
 }
 
-/// The wave part: loads, elevation and the pose their coefficients hold for.
+/// The wave part: motions, drift and elevation on the loop's grid, and the
+/// position their coefficients hold for.
 #[derive(Debug, Clone)]
 struct Waves {
-    loads: WaveLoads,
-    elevation: ElevationStepper,
+    sea: HorizontalWaves,
     /// Position the coefficients are computed at (the set-point's).
     at: [f64; 2],
 }
@@ -279,8 +297,9 @@ pub struct Weather {
     h: f64,
     wind: LoadCoefficients,
     wind_mean: f64,
-    wind_from: f64,
-    gust: Option<NpdGust>,
+    /// `(sin, cos)` of the direction the wind comes from.
+    wind_from: (f64, f64),
+    gust: Option<GustStepper>,
     waves: Option<Waves>,
     extra: Vector3<f64>,
     d3: Matrix3<f64>,
@@ -321,6 +340,18 @@ fn window(key: &str, w: Option<[f64; 2]>) -> Result<(), DpError> {
     Ok(())
 }
 
+/// The relative wind `(V_r, γ_r)` of
+/// [`relative_flow`](keel_environment::coefficients::relative_flow) from the sines and
+/// cosines of the wind's direction of origin β and the heading ψ:
+/// `sin, cos(β − ψ)` by the angle difference, then `V_r = √(u_r² + v_r²)` and
+/// `γ_r = atan2(−v_r, −u_r)` with keel-math's `atan2` — the same formula with
+/// no trigonometric call but one `atan2`.
+fn relative_wind(speed: f64, (sb, cb): (f64, f64), (sp, cp): (f64, f64), u: f64, v: f64) -> (f64, f64) {
+    let (s, c) = (sb * cp - cb * sp, cb * cp + sb * sp);
+    let (ur, vr) = (-speed * c - u, -speed * s - v);
+    ((ur * ur + vr * vr).sqrt(), keel_math::trig::atan2(-vr, -ur))
+}
+
 fn inside(w: Option<[f64; 2]>, t: f64) -> bool {
     w.is_some_and(|[a, b]| t >= a && t < b)
 }
@@ -343,7 +374,9 @@ impl Weather {
         let env_err = |key: &str, e: keel_environment::EnvironmentError| config_error(key, e.to_string());
         let wind = SemiSubmersibleWind::exam_rig().coefficients()?;
         let gust = if env.gusts && env.wind_speed > 0.0 {
-            Some(NpdGust::new(env.wind_speed, 10.0, 64, 1e-3, 0.5, env.seed).map_err(|e| env_err("environment", e))?)
+            let g =
+                NpdGust::new(env.wind_speed, 10.0, 64, 1e-3, 0.5, env.seed).map_err(|e| env_err("environment", e))?;
+            Some(g.stepper(0.0, h)?)
         } else {
             None
         };
@@ -365,10 +398,10 @@ impl Weather {
             let spec = RealizationSpec::long_crested(&sea, env.wave_components, env.wave_direction_deg.to_radians());
             let comps: WaveComponents = realize(&sea, &spec, env.seed).map_err(|e| env_err("environment", e))?;
             let vessel = exam_rig_hydrodynamics().map_err(|e| config_error("environment", e.to_string()))?;
-            let mut loads = WaveLoads::new(&vessel, &comps, h)?;
+            let mut sea = HorizontalWaves::new(&vessel, &comps, h)?;
             let at = [cfg.setpoint[0], cfg.setpoint[1]];
-            loads.set_pose(at[0], at[1], cfg.eta0[5])?;
-            Some(Waves { loads, elevation: ElevationStepper::new(&comps, 0.0, h)?, at })
+            sea.set_pose(at[0], at[1], cfg.eta0[5])?;
+            Some(Waves { sea, at })
         } else {
             None
         };
@@ -428,7 +461,7 @@ impl Weather {
             h,
             wind,
             wind_mean: env.wind_speed,
-            wind_from: env.wind_direction_deg.to_radians(),
+            wind_from: keel_math::trig::sin_cos(env.wind_direction_deg.to_radians()),
             gust,
             waves,
             extra: Vector3::from(env.extra_load),
@@ -476,33 +509,36 @@ impl Weather {
         let (psi, u, v) = (x[5], x[6], x[7]);
         let eta = Vector3::new(x[0], x[1], psi);
         let nu = Vector3::new(u, v, x[11]);
-        // Environment.
-        let speed = match &self.gust {
-            Some(g) => g.speed(t),
+        // Environment; one sin/cos of the heading serves the relative wind,
+        // the WF motion's rotation to NED and the current's to the body.
+        let (sp, cp) = keel_math::trig::sin_cos(psi);
+        let speed = match &mut self.gust {
+            Some(g) => g.next_speed(),
             None => self.wind_mean,
         };
         let wind = if speed > 0.0 {
-            let (vr, gamma) = relative_flow(speed, self.wind_from, psi, u, v);
+            let (vr, gamma) = relative_wind(speed, self.wind_from, (sp, cp), u, v);
             self.wind.load(RHO_AIR, vr, gamma)?
         } else {
             Vector3::zeros()
         };
         let (mut drift, mut eta_w, mut elevation) = (self.extra, Vector3::zeros(), 0.0);
         if let Some(w) = &mut self.waves {
-            let pose = w.loads.pose();
+            let pose = w.sea.pose();
             if ssa(psi - pose[2]).abs() > 1f64.to_radians() {
-                w.loads.set_pose(w.at[0], w.at[1], psi)?;
+                w.sea.set_pose(w.at[0], w.at[1], psi)?;
             }
-            if let Some(m) = w.loads.motions() {
-                let (s, c) = psi.sin_cos();
-                eta_w = Vector3::new(c * m[0] - s * m[1], s * m[0] + c * m[1], m[5]);
+            let l = w.sea.next_sample();
+            if let Some(m) = l.motion {
+                eta_w = Vector3::new(cp * m[0] - sp * m[1], sp * m[0] + cp * m[1], m[2]);
             }
-            let l = w.loads.step();
-            drift += Vector3::new(l.slow_drift[0], l.slow_drift[1], l.slow_drift[5]);
-            elevation = w.elevation.next_elevation();
+            drift += l.slow_drift;
+            elevation = l.elevation;
         }
-        let r = yaw3(psi);
-        let current = self.d3 * (r.transpose() * current_n);
+        // Rᵀ(ψ) V_c.
+        let vc =
+            Vector3::new(cp * current_n[0] + sp * current_n[1], cp * current_n[1] - sp * current_n[0], current_n[2]);
+        let current = self.d3 * vc;
         self.loads = EnvLoads { wind, wave_drift: drift, current, eta_w, elevation, wind_speed: speed };
         // Sensors.
         let mut y = self.refs.sample(&mut self.rng, &eta, &eta_w);
@@ -719,7 +755,7 @@ crate::sample! {
         current_y: "N",
         /// Current load, yaw (N·m).
         current_n: "N m",
-        /// Wave elevation at the origin (m).
+        /// Wave elevation at the set-point's position (m).
         zeta: "m",
         /// Wind speed at 10 m, mean + gust (m/s).
         wind_speed: "m/s",
@@ -861,4 +897,34 @@ pub fn run_weather_into(
         estimate_error_max: m_est,
         heading_estimate_error_rms: (s_psi / c).sqrt(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::relative_wind;
+    use keel_environment::coefficients::relative_flow;
+    use keel_math::ssa;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The trig-free relative wind equals keel-environment's
+        /// `relative_flow` to 1e-12 (speed, relative) and 1e-9 rad (angle).
+        /// Control: the wind seen from the opposite heading is not the same.
+        #[test]
+        fn relative_wind_is_relative_flow(
+            speed in 0.0..40.0f64, beta in -7.0..7.0f64, psi in -7.0..7.0f64, u in -3.0..3.0f64, v in -3.0..3.0f64,
+        ) {
+            let (vr, g) = relative_flow(speed, beta, psi, u, v);
+            let sc = |x: f64| keel_math::trig::sin_cos(x);
+            let (vr2, g2) = relative_wind(speed, sc(beta), sc(psi), u, v);
+            prop_assert!((vr - vr2).abs() <= 1e-12 * vr.max(1.0));
+            if vr > 1e-6 {
+                prop_assert!(ssa(g - g2).abs() <= 1e-9, "{} vs {}", g, g2);
+            }
+            let (_, g_back) = relative_wind(speed, sc(beta), sc(psi + std::f64::consts::PI), u, v);
+            if speed > 5.0 + u.hypot(v) {
+                prop_assert!(ssa(g_back - g).abs() > 0.1);
+            }
+        }
+    }
 }
