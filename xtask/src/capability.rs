@@ -11,12 +11,17 @@
 //! place only when all are written. `--shard K/N` writes only
 //! `part-K-of-N.json`; `--merge PART...` turns parts into the outputs above.
 //!
-//! `--level dynamic` (ST-0111 Level 3) bisects the intact limit per direction
-//! on keel-sim's DP loop in weather (`WeatherTrial`: gusts, waves, current,
+//! `--level dynamic` (ST-0111 Level 3) bisects the limit per direction on
+//! keel-sim's DP loop in weather (`WeatherTrial`: gusts, waves, current,
 //! passive observer, PID, constrained allocation, thrusters), with the
-//! `[dynamic]` table's duration (3 h default), seeds, criteria and tolerance;
-//! it prints its elapsed time and writes the same JSON/CSV, the rose
-//! overlaid with the quasi-static intact limit.
+//! `[dynamic]` table's duration (3 h default), seeds, criteria and tolerance:
+//! intact, and with `failure_cases = true` the static level's failure cases
+//! (single thrusters, `[[group]]`s) as failure transients at `failure_at_s`.
+//! Failing runs stop at their breach and levels above the quasi-static limit
+//! plus a margin are not run (neither changes the answer). It prints its
+//! elapsed time and cost, and writes the same JSON/CSV, `gap.csv` (time
+//! domain against quasi-static per direction), the rose overlaid with the
+//! quasi-static limits. `--shard`/`--merge` work as for the static level.
 
 use crate::config::{ConfigError, ConfigFile, parse_or_default};
 use crate::error::Error;
@@ -24,8 +29,8 @@ use crate::plot::Figure;
 use crate::progress::Progress;
 use crate::report::{Outcome, Section, ShownFigure};
 use crate::scenario::Summary;
-use keel_capability::dynamic::{Criteria, DynamicAnalysis};
-use keel_capability::shard::{self, Part, Shard};
+use keel_capability::dynamic::{Criteria, DynamicAnalysis, DynamicCost};
+use keel_capability::shard::{self, Level, Part, Shard};
 use keel_capability::vessel::RigLoads;
 use keel_capability::{
     Capability, CaseResult, CurveRow, EnvironmentCurve, EnvironmentLevel, FailureCase, Margins, envelope,
@@ -71,8 +76,8 @@ pub struct CapabilityConfig {
     pub dynamic: DynamicConfig,
 }
 
-/// `[dynamic]`: the time-domain (ST-0111 Level 3) search, intact case, on
-/// keel-sim's DP loop in weather ([`WeatherTrial`]).
+/// `[dynamic]`: the time-domain (ST-0111 Level 3) search on keel-sim's DP
+/// loop in weather ([`WeatherTrial`]).
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct DynamicConfig {
@@ -90,9 +95,24 @@ pub struct DynamicConfig {
     pub waves: bool,
     /// Wave components of each realization.
     pub wave_components: usize,
-    /// A failure transient: the case's thrusters lost at this time (s).
+    /// Also run the failure cases of the static level (`single_failures`,
+    /// `[[group]]`), not only intact; each case costs as much as intact.
+    pub failure_cases: bool,
+    /// When a failure case's thrusters are lost (s, `0 ≤ t < duration_s`): a
+    /// failure transient after the start-up; `0` loses them from the start.
     pub failure_at_s: Option<f64>,
+    /// Stop a failing run at its breach (the verdict cannot change).
+    pub early_stop: bool,
+    /// Skip levels above the quasi-static limit plus `bracket_margin` (m/s).
+    pub bracket: bool,
+    /// The margin above the quasi-static limit still run (m/s, ≥ 0).
+    pub bracket_margin: f64,
 }
+
+/// Keel's default failure time of a Level 3 failure case (s): half an hour,
+/// well after the 300 s start-up, leaving 2.5 h of a 3 h run for the
+/// transient and the recovery.
+pub const DEFAULT_FAILURE_AT_S: f64 = 1800.0;
 
 impl Default for DynamicConfig {
     fn default() -> Self {
@@ -104,7 +124,11 @@ impl Default for DynamicConfig {
             gusts: true,
             waves: true,
             wave_components: 100,
-            failure_at_s: None,
+            failure_cases: false,
+            failure_at_s: Some(DEFAULT_FAILURE_AT_S),
+            early_stop: true,
+            bracket: true,
+            bracket_margin: keel_capability::dynamic::BRACKET_MARGIN_MPS,
         }
     }
 }
@@ -146,6 +170,10 @@ pub struct Request {
 /// The job a config describes.
 struct Job {
     analysis: Capability<RigLoads>,
+    /// The same analysis without margins: the thrusters the time-domain runs
+    /// use, so the bracket and the comparison of a dynamic job.
+    nominal: Capability<RigLoads>,
+    external: [f64; 3],
     cases: Vec<FailureCase>,
     directions: Vec<f64>,
     utilisation_wind: f64,
@@ -196,28 +224,45 @@ fn build(req: &Request) -> Result<Job, Error> {
     }
     let loads = keel_capability::vessel::exam_rig_loads(Vector3::from(cfg.external))
         .map_err(|e| Error::run("capability", e))?;
+    let nominal = Capability::new(&layout, &[1.0; 4], &Margins::default(), loads.clone(), curve.clone())
+        .map_err(|e| Error::run("capability", e))?;
     let analysis = Capability::new(&layout, &[1.0; 4], &cfg.margins, loads, curve)
         .map_err(|e| config_key(file.as_ref(), "margins", e.to_string()))?;
-    Ok(Job { analysis, cases, directions, utilisation_wind: cfg.utilisation_wind, dynamic: cfg.dynamic.clone() })
+    let d = &cfg.dynamic;
+    if let Some(t) = d.failure_at_s
+        && !(t.is_finite() && t >= 0.0 && t < d.duration_s)
+    {
+        return Err(config_key(
+            file.as_ref(),
+            "dynamic.failure_at_s",
+            format!("{t} s must lie in [0, duration_s = {} s)", d.duration_s),
+        ));
+    }
+    if !(d.bracket_margin.is_finite() && d.bracket_margin >= 0.0) {
+        return Err(config_key(file.as_ref(), "dynamic.bracket_margin", format!("{} must be ≥ 0", d.bracket_margin)));
+    }
+    Ok(Job {
+        analysis,
+        nominal,
+        external: cfg.external,
+        cases,
+        directions,
+        utilisation_wind: cfg.utilisation_wind,
+        dynamic: cfg.dynamic.clone(),
+    })
 }
 
 /// Runs the command; returns what to print on stdout.
 pub fn run(req: &Request) -> Result<String, Error> {
-    if req.level == "dynamic" {
-        return run_dynamic(req);
-    }
-    if req.level != "static" {
+    if req.level != "static" && req.level != "dynamic" {
         return Err(Error::Run {
             scenario: "capability".into(),
-            message: format!(
-                "--level {} (time-domain, ST-0111 Level 3) is not built yet; use --level static",
-                req.level
-            ),
+            message: format!("--level {}: use static or dynamic", req.level),
         });
     }
     let out = req.out.clone().unwrap_or_else(|| PathBuf::from("out/capability"));
     let start = Instant::now();
-    let (cases, utilisation) = if !req.merge.is_empty() {
+    if !req.merge.is_empty() {
         if req.shard.is_some() {
             return Err(Error::Run {
                 scenario: "capability".into(),
@@ -232,50 +277,79 @@ pub fn run(req: &Request) -> Result<String, Error> {
                 serde_json::from_str::<Part>(&text).map_err(|e| Error::io(p, format!("not a capability part: {e}")))
             })
             .collect::<Result<Vec<_>, _>>()?;
-        (shard::merge(&parts).map_err(|e| Error::run("capability", e))?, None)
-    } else {
-        let job = build(req)?;
-        let shard = match &req.shard {
-            Some(s) => Shard::parse(s)
-                .map_err(|e| Error::Run { scenario: "capability".into(), message: format!("--shard: {e}") })?,
-            None => Shard::WHOLE,
-        };
-        ensure_writable(&out)?;
-        let part = shard::compute(&job.analysis, &job.cases, &job.directions, shard)
-            .map_err(|e| Error::run("capability", e))?;
-        if req.shard.is_some() {
-            let name = format!("part-{}-of-{}.json", shard.k, shard.n);
-            let text = serde_json::to_string(&part).map_err(|e| Error::run("capability", e))?;
-            write_file_atomically(&out, &name, text.as_bytes())?;
-            return Ok(format!(
-                "capability: shard {}/{}: {} of {} (case, direction) pairs in {:.2} s, written to {}\n",
-                shard.k,
-                shard.n,
-                part.entries.len(),
-                job.cases.len() * job.directions.len(),
-                start.elapsed().as_secs_f64(),
-                out.join(name).display()
-            ));
-        }
-        let results = shard::merge(&[part]).map_err(|e| Error::run("capability", e))?;
-        let util = utilisation_rose(&job)?;
-        (results, Some(util))
-    };
-    let json = to_json(&cases);
-    let csv = to_csv(&cases);
-    let mut figures = vec![rose_figure(&cases)];
-    if let Some(u) = &utilisation {
-        figures.push(u.clone());
+        let cases = shard::merge(&parts).map_err(|e| Error::run("capability", e))?;
+        let (level, reference) = parts.first().map(|p| (p.level, p.reference.clone())).unwrap_or_default();
+        return finish(req, &out, level, &cases, &reference, None, start, String::new());
     }
-    write_dir_atomically(
-        &out,
-        &[("capability.json", (json.clone() + "\n").into_bytes()), ("capability.csv", csv.into_bytes())],
-        &figures,
-    )?;
+    let shard = match &req.shard {
+        Some(s) => Shard::parse(s)
+            .map_err(|e| Error::Run { scenario: "capability".into(), message: format!("--shard: {e}") })?,
+        None => Shard::WHOLE,
+    };
+    if req.level == "dynamic" {
+        return run_dynamic(req, &out, shard, start);
+    }
+    let job = build(req)?;
+    ensure_writable(&out)?;
+    let part =
+        shard::compute(&job.analysis, &job.cases, &job.directions, shard).map_err(|e| Error::run("capability", e))?;
+    if req.shard.is_some() {
+        return write_part(&out, &part, job.cases.len() * job.directions.len(), start, "");
+    }
+    let results = shard::merge(&[part]).map_err(|e| Error::run("capability", e))?;
+    let util = utilisation_rose(&job)?;
+    finish(req, &out, Level::Static, &results, &[], Some(util), start, String::new())
+}
+
+/// Writes one shard's part file and says so.
+fn write_part(out: &Path, part: &Part, pairs: usize, start: Instant, cost: &str) -> Result<String, Error> {
+    let name = format!("part-{}-of-{}.json", part.shard.k, part.shard.n);
+    let text = serde_json::to_string(part).map_err(|e| Error::run("capability", e))?;
+    write_file_atomically(out, &name, text.as_bytes())?;
+    Ok(format!(
+        "capability: shard {}/{}: {} of {pairs} (case, direction) pairs in {:.2} s, written to {}\n{cost}",
+        part.shard.k,
+        part.shard.n,
+        part.entries.len(),
+        start.elapsed().as_secs_f64(),
+        out.join(name).display()
+    ))
+}
+
+/// Writes the outputs of a whole job (computed or merged) and returns what
+/// to print: the JSON object with `--json`, else `heading` and the summary.
+/// `reference` is the quasi-static result a dynamic job is compared with.
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    req: &Request,
+    out: &Path,
+    level: Level,
+    cases: &[CaseResult],
+    reference: &[CaseResult],
+    utilisation: Option<Figure>,
+    start: Instant,
+    heading: String,
+) -> Result<String, Error> {
+    let json = to_json_level(cases, level_name(level));
+    let mut files =
+        vec![("capability.json", (json.clone() + "\n").into_bytes()), ("capability.csv", to_csv(cases).into_bytes())];
+    if level == Level::Dynamic && !reference.is_empty() {
+        files.push(("gap.csv", gap_csv(cases, reference).into_bytes()));
+    }
+    let mut figures = vec![rose_figure(cases, reference, level)];
+    figures.extend(utilisation);
+    write_dir_atomically(out, &files, &figures)?;
     if req.json {
         return Ok(json + "\n");
     }
-    Ok(summary(&cases, &out, start.elapsed().as_secs_f64()))
+    Ok(heading + &summary(cases, out, start.elapsed().as_secs_f64()))
+}
+
+fn level_name(level: Level) -> &'static str {
+    match level {
+        Level::Static => "static",
+        Level::Dynamic => "dynamic",
+    }
 }
 
 /// The capability section of `cargo xtask report`: the default job (the exam
@@ -303,7 +377,7 @@ pub fn report_section(root: &Path) -> Section {
         let part = shard::compute(&job.analysis, &job.cases, &job.directions, Shard::WHOLE)
             .map_err(|e| Error::run("capability", e))?;
         let cases = shard::merge(&[part]).map_err(|e| Error::run("capability", e))?;
-        let figures = [rose_figure(&cases), utilisation_rose(&job)?];
+        let figures = [rose_figure(&cases, &[], Level::Static), utilisation_rose(&job)?];
         let dir = root.join(&rel);
         std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
         let mut csv_files = Vec::new();
@@ -333,25 +407,25 @@ pub fn report_section(root: &Path) -> Section {
     Section { name: "capability".into(), about, outcome: outcome.unwrap_or_else(|e| Outcome::Failed(e.to_string())) }
 }
 
-/// `--level dynamic`: the intact time-domain rose by bisection over
-/// [`WeatherTrial`] runs (both cores, rayon), with a progress bar; outputs as
-/// the static level's, the rose overlaid with the quasi-static intact limit.
-fn run_dynamic(req: &Request) -> Result<String, Error> {
-    if req.shard.is_some() || !req.merge.is_empty() {
-        return Err(Error::Run {
-            scenario: "capability".into(),
-            message: "--shard and --merge are for --level static".into(),
-        });
-    }
-    let start = Instant::now();
+/// `--level dynamic`: the time-domain limits by bisection over
+/// [`WeatherTrial`] runs (both cores, rayon), intact and, with
+/// `failure_cases`, every case of the static level, with a progress bar;
+/// bracketed by the quasi-static limits of the same thrusters without
+/// margins, which the outputs overlay.
+fn run_dynamic(req: &Request, out: &Path, shard: Shard, start: Instant) -> Result<String, Error> {
     let job = build(req)?;
-    let out = req.out.clone().unwrap_or_else(|| PathBuf::from("out/capability"));
-    ensure_writable(&out)?;
+    ensure_writable(out)?;
     let d = &job.dynamic;
     let run_err = |e: String| Error::Run { scenario: "capability".into(), message: e };
     let mut analysis = DynamicAnalysis::new(job.analysis.curve().clone(), d.criteria, &d.seeds, d.wind_tolerance)
+        .map_err(|e| run_err(format!("[dynamic]: {e}")))?
+        .with_bracket_margin(d.bracket_margin)
         .map_err(|e| run_err(format!("[dynamic]: {e}")))?;
-    if let Some(t) = d.failure_at_s {
+    if !d.early_stop {
+        analysis = analysis.with_full_runs();
+    }
+    let cases: Vec<FailureCase> = if d.failure_cases { job.cases.clone() } else { vec![FailureCase::intact()] };
+    if let Some(t) = d.failure_at_s.filter(|_| cases.len() > 1) {
         analysis = analysis.with_failure_at(t).map_err(|e| run_err(format!("[dynamic] failure_at_s: {e}")))?;
     }
     let base = ThrusterConfig {
@@ -366,40 +440,62 @@ fn run_dynamic(req: &Request) -> Result<String, Error> {
         criteria: d.criteria,
         ..ThrusterConfig::default()
     };
-    let trial = WeatherTrial::new(base, d.duration_s).map_err(|e| Error::run("capability", e))?;
-    let total = (analysis.runs_per_direction() * job.directions.len()) as u64;
-    let progress = Progress::new("capability (time domain)", total);
-    let intact = FailureCase::intact();
-    let (mut result, _) = analysis
-        .rose(&trial, &intact, &job.directions, &|n| progress.set_position(n as u64))
+    let mut trial = WeatherTrial::new(base, d.duration_s).map_err(|e| Error::run("capability", e))?;
+    trial.external = job.external;
+    let reference = cases
+        .iter()
+        .map(|c| job.nominal.rose(c, &job.directions))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| Error::run("capability", e))?;
+    let nd = job.directions.len();
+    let owned = (0..cases.len() * nd).filter(|&p| shard.owns(p)).count();
+    let progress = Progress::new("capability (time domain)", (analysis.runs_per_direction() * owned) as u64);
+    let bracket = d.bracket.then_some(reference.as_slice());
+    let (mut part, limits) = analysis
+        .compute(&trial, &cases, &job.directions, bracket, shard, &|n| progress.set_position(n as u64))
         .map_err(|e| Error::run("capability", e))?;
     progress.finish();
-    result.case = "intact (time domain)".into();
-    let mut stat_alloc = job.analysis.allocator(&intact).map_err(|e| Error::run("capability", e))?;
-    let stat = CaseResult {
-        case: "intact (quasi-static)".into(),
-        directions: job
-            .directions
-            .iter()
-            .map(|&dir| job.analysis.limit(&mut stat_alloc, dir))
-            .collect::<Result<_, _>>()
-            .map_err(|e| Error::run("capability", e))?,
-    };
-    let cases = vec![result];
-    let json = to_json_level(&cases, "dynamic");
-    let csv = to_csv(&cases);
-    let overlay = [cases[0].clone(), stat];
-    write_dir_atomically(
-        &out,
-        &[("capability.json", (json.clone() + "\n").into_bytes()), ("capability.csv", csv.into_bytes())],
-        &[rose_figure(&overlay)],
-    )?;
-    if req.json {
-        return Ok(json + "\n");
+    part.reference = reference;
+    let mut cost = DynamicCost::default();
+    for l in &limits {
+        cost += l.cost;
     }
     let secs = start.elapsed().as_secs_f64();
-    Ok(format!("time-domain capability: {total} runs of {} s in {secs:.1} s\n", d.duration_s)
-        + &summary(&overlay, &out, secs))
+    let steps_per_run = (d.duration_s / base_h()).round() as u64;
+    let cost_text = format!(
+        "time-domain capability: {} runs of {} s, {} steps simulated in {secs:.1} s; saved: {} steps by early stop, \
+         {} runs ({} steps) by the quasi-static bracket, {} runs by failed seeds\n",
+        cost.runs,
+        d.duration_s,
+        cost.steps,
+        cost.steps_saved_early_stop,
+        cost.runs_saved_bracket,
+        cost.runs_saved_bracket as u64 * steps_per_run,
+        cost.runs_saved_seeds,
+    );
+    if req.shard.is_some() {
+        return write_part(out, &part, cases.len() * nd, start, &cost_text);
+    }
+    let results = shard::merge(std::slice::from_ref(&part)).map_err(|e| Error::run("capability", e))?;
+    finish(req, out, Level::Dynamic, &results, &part.reference, None, start, cost_text)
+}
+
+/// The sample time of the DP loop the trials run (s).
+fn base_h() -> f64 {
+    ThrusterConfig::default().h
+}
+
+/// One row per case and direction: the time-domain limit, the quasi-static
+/// one on the same thrusters, and the gap (quasi-static − time domain).
+pub fn gap_csv(cases: &[CaseResult], reference: &[CaseResult]) -> String {
+    let mut s = String::from("case,direction [deg],time-domain wind [m/s],quasi-static wind [m/s],gap [m/s]\n");
+    for (c, r) in cases.iter().zip(reference) {
+        for (d, q) in c.directions.iter().zip(&r.directions) {
+            let _ =
+                writeln!(s, "{},{},{},{},{}", c.case, d.direction_deg, d.wind_mps, q.wind_mps, q.wind_mps - d.wind_mps);
+        }
+    }
+    s
 }
 
 /// Thrust utilisation per thruster against direction at `utilisation_wind`, intact.
@@ -431,8 +527,10 @@ fn utilisation_rose(job: &Job) -> Result<Figure, Error> {
 }
 
 /// A polar rose drawn as a track: radius = limiting wind speed, bow up,
-/// directions clockwise; rings every 10 m/s.
-fn rose_figure(cases: &[CaseResult]) -> Figure {
+/// directions clockwise; rings every 10 m/s. Every case, the worst case over
+/// the failure cases (every case but intact), and for a dynamic job the
+/// quasi-static `reference` intact and worst case overlaid.
+fn rose_figure(cases: &[CaseResult], reference: &[CaseResult], level: Level) -> Figure {
     let polar = |dirs: &[(f64, f64)]| -> (Vec<f64>, Vec<f64>) {
         let mut xs: Vec<f64> = dirs.iter().map(|(d, r)| r * d.to_radians().sin()).collect();
         let mut ys: Vec<f64> = dirs.iter().map(|(d, r)| r * d.to_radians().cos()).collect();
@@ -442,13 +540,17 @@ fn rose_figure(cases: &[CaseResult]) -> Figure {
         }
         (xs, ys)
     };
+    let title = match level {
+        Level::Static => "DP capability (quasi-static): limiting mean wind speed per environment direction",
+        Level::Dynamic => "DP capability (time domain, quasi-static overlaid): limiting mean wind speed per direction",
+    };
     let mut fig = Figure::track(
         "rose",
-        "DP capability (quasi-static): limiting mean wind speed per environment direction",
+        title,
         "starboard ← wind speed [m/s] → (direction from the bow, clockwise)",
         "wind speed towards the bow [m/s]",
     );
-    let top = cases.iter().flat_map(|c| &c.directions).map(|d| d.wind_mps).fold(10.0, f64::max);
+    let top = cases.iter().chain(reference).flat_map(|c| &c.directions).map(|d| d.wind_mps).fold(10.0, f64::max);
     let mut ring = 10.0;
     while ring <= top + 10.0 {
         let pts: Vec<(f64, f64)> = (0..=72).map(|k| (k as f64 * 5.0, ring)).collect();
@@ -456,18 +558,27 @@ fn rose_figure(cases: &[CaseResult]) -> Figure {
         fig = fig.line(&format!("{ring:.0} m/s"), x, y);
         ring += 10.0;
     }
-    for c in cases {
-        let pts: Vec<(f64, f64)> = c.directions.iter().map(|d| (d.direction_deg, d.wind_mps)).collect();
-        let (x, y) = polar(&pts);
-        fig = fig.line(&c.case, x, y);
-    }
-    let singles: Vec<CaseResult> = cases.iter().filter(|c| c.case != "intact").cloned().collect();
-    if let Some(env) = envelope(&singles) {
-        let pts: Vec<(f64, f64)> = env.iter().map(|(d, _)| (d.direction_deg, d.wind_mps)).collect();
-        let (x, y) = polar(&pts);
-        fig = fig.line("worst case failure", x, y);
-    }
-    fig
+    let suffix = match level {
+        Level::Static => "",
+        Level::Dynamic => " (time domain)",
+    };
+    let draw = |fig: Figure, set: &[CaseResult], suffix: &str, all: bool| {
+        let mut fig = fig;
+        for c in set.iter().filter(|c| all || c.case == "intact") {
+            let pts: Vec<(f64, f64)> = c.directions.iter().map(|d| (d.direction_deg, d.wind_mps)).collect();
+            let (x, y) = polar(&pts);
+            fig = fig.line(&format!("{}{suffix}", c.case), x, y);
+        }
+        let failures: Vec<CaseResult> = set.iter().filter(|c| c.case != "intact").cloned().collect();
+        if let Some(env) = envelope(&failures) {
+            let pts: Vec<(f64, f64)> = env.iter().map(|(d, _)| (d.direction_deg, d.wind_mps)).collect();
+            let (x, y) = polar(&pts);
+            fig = fig.line(&format!("worst case failure{suffix}"), x, y);
+        }
+        fig
+    };
+    fig = draw(fig, cases, suffix, true);
+    draw(fig, reference, " (quasi-static)", false)
 }
 
 /// The `--json` object of the issue's interface (`"level": "static"`).

@@ -117,7 +117,7 @@ enum Cmd {
         /// A TOML file (step_deg, margins, single_failures, [[group]], [[curve]], external, utilisation_wind).
         #[arg(long, value_name = "FILE")]
         config: Option<PathBuf>,
-        /// `static` (quasi-static, Levels 1-2) or `dynamic` (time domain, Level 3: intact, on the DP loop in weather).
+        /// `static` (quasi-static, Levels 1-2) or `dynamic` (time domain, Level 3, on the DP loop in weather; `[dynamic]` table).
         #[arg(long, default_value = "static", value_parser = PossibleValuesParser::new(["static", "dynamic"]))]
         level: String,
         /// Direction step in degrees (1 to 90, dividing 360) [default: 10, or the config's].

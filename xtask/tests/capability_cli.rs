@@ -89,3 +89,107 @@ fn bad_configs_are_one_error_line_naming_the_key() {
         assert!(!out.exists());
     }
 }
+
+/// A tiny Level 3 job: 400 s runs (300 s start-up), 4 directions, a coarse
+/// tolerance, intact and the two aft thrusters failing at 350 s.
+const TINY_DYNAMIC: &str = "step_deg = 90.0\nsingle_failures = false\n\
+    [[group]]\nname = \"aft pair\"\nthrusters = [1, 2]\n\
+    [dynamic]\nduration_s = 400.0\nwind_tolerance = 4.0\nwave_components = 20\nfailure_cases = true\nfailure_at_s = 350.0\n";
+
+#[test]
+fn dynamic_failure_cases_in_the_issue_schema_and_shards_merge_to_one_run() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let s = |p: &std::path::Path| p.to_str().expect("utf-8").to_string();
+    let cfg = dir.path().join("tiny.toml");
+    std::fs::write(&cfg, TINY_DYNAMIC).expect("write");
+    let one = dir.path().join("one");
+    let o = xtask(&["capability", "--level", "dynamic", "--config", &s(&cfg), "--json", "--out", &s(&one)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON on stdout");
+    assert_eq!(v["level"], "dynamic");
+    let cases = v["cases"].as_array().expect("cases");
+    let names: Vec<&str> = cases.iter().map(|c| c["case"].as_str().expect("name")).collect();
+    assert_eq!(names, ["intact", "aft pair"]);
+    for c in cases {
+        let dirs = c["directions"].as_array().expect("directions");
+        let angles: Vec<f64> = dirs.iter().map(|d| d["direction_deg"].as_f64().expect("deg")).collect();
+        assert_eq!(angles, [0.0, 90.0, 180.0, 270.0]);
+        for d in dirs {
+            assert!((0.0..=32.6).contains(&d["wind_mps"].as_f64().expect("wind")));
+            assert!(d["beaufort"].as_u64().expect("bn") <= 11 && d["limiting"].is_array());
+        }
+    }
+    // Losing both aft thrusters lowers the limits.
+    let total = |c: usize| -> f64 {
+        cases[c]["directions"].as_array().expect("dirs").iter().map(|d| d["wind_mps"].as_f64().expect("wind")).sum()
+    };
+    assert!(total(1) < total(0), "aft pair {} vs intact {}", total(1), total(0));
+    for f in ["capability.json", "capability.csv", "gap.csv", "rose.png", "rose.svg"] {
+        assert!(one.join(f).is_file(), "{f} missing");
+    }
+    // The time-domain limit is not above the quasi-static one beyond the tolerance.
+    let gap = std::fs::read_to_string(one.join("gap.csv")).expect("gap.csv");
+    for row in gap.lines().skip(1) {
+        let g: f64 = row.rsplit(',').next().and_then(|x| x.parse().ok()).expect("gap");
+        assert!(g >= -4.0, "{row}");
+    }
+    // Two shards merged give the same bytes.
+    let parts = dir.path().join("parts");
+    for k in 1..=2 {
+        let o = xtask(&[
+            "capability",
+            "--level",
+            "dynamic",
+            "--config",
+            &s(&cfg),
+            "--shard",
+            &format!("{k}/2"),
+            "--out",
+            &s(&parts),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let merged = dir.path().join("merged");
+    let p = |k: usize| s(&parts.join(format!("part-{k}-of-2.json")));
+    let o = xtask(&["capability", "--out", &s(&merged), "--merge", &p(1), &p(2)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["capability.json", "capability.csv", "gap.csv"] {
+        assert_eq!(std::fs::read(one.join(f)).expect("one"), std::fs::read(merged.join(f)).expect("merged"), "{f}");
+    }
+    // Control: a static part does not merge with a dynamic one.
+    let stat = dir.path().join("static");
+    let o = xtask(&["capability", "--config", &s(&cfg), "--shard", "2/2", "--out", &s(&stat)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let wrong = dir.path().join("wrong");
+    let o = xtask(&["capability", "--out", &s(&wrong), "--merge", &p(1), &s(&stat.join("part-2-of-2.json"))]);
+    assert!(!o.status.success() && !wrong.exists());
+}
+
+#[test]
+fn bad_dynamic_configs_are_one_error_line_naming_the_key() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    for (text, key) in [
+        ("[[group]]\nname = \"A\"\nthrusters = [5]\n[dynamic]\nfailure_cases = true\n", "group[0]"),
+        ("[[group]]\nname = \"A\"\nthrusters = []\n", "group[0]"),
+        ("[dynamic]\nduration_s = 600.0\nfailure_at_s = 600.0\n", "dynamic.failure_at_s"),
+        ("[dynamic]\nbracket_margin = -1.0\n", "dynamic.bracket_margin"),
+    ] {
+        let cfg = dir.path().join("cap.toml");
+        std::fs::write(&cfg, text).expect("write");
+        let out = dir.path().join("never");
+        let o = xtask(&[
+            "capability",
+            "--level",
+            "dynamic",
+            "--config",
+            cfg.to_str().expect("utf-8"),
+            "--out",
+            out.to_str().expect("utf-8"),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+        assert!(!o.status.success() && lines.len() == 1 && lines[0].starts_with("error: "), "{text}: {err}");
+        assert!(lines[0].contains(key), "{text}: {err}");
+        assert!(!out.exists());
+    }
+}

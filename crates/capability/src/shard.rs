@@ -42,6 +42,18 @@ impl Shard {
     }
 }
 
+/// Which search a part comes from, so that parts of a quasi-static and a
+/// time-domain job are never merged together.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Level {
+    /// The quasi-static search ([`Capability`], ST-0111 Levels 1 and 2).
+    #[default]
+    Static,
+    /// The time-domain search ([`crate::dynamic`], ST-0111 Level 3).
+    Dynamic,
+}
+
 /// One computed pair of a job.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PartEntry {
@@ -58,12 +70,20 @@ pub struct PartEntry {
 pub struct Part {
     /// Which shard this is.
     pub shard: Shard,
+    /// The search that computed it.
+    #[serde(default)]
+    pub level: Level,
     /// The job's case names, in order.
     pub cases: Vec<String>,
     /// The job's directions (°), in order.
     pub directions_deg: Vec<f64>,
     /// The pairs this shard owns.
     pub entries: Vec<PartEntry>,
+    /// Results every part of the job carries whole, for its outputs: the
+    /// quasi-static limits of every case that bracket a time-domain job.
+    /// Empty for a quasi-static job.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub reference: Vec<CaseResult>,
 }
 
 /// Computes shard `shard` of the job `cases × directions_deg`, in parallel.
@@ -101,21 +121,28 @@ pub fn compute<L: LoadModel>(
     }
     Ok(Part {
         shard,
+        level: Level::Static,
         cases: cases.iter().map(|c| c.name().to_string()).collect(),
         directions_deg: directions_deg.to_vec(),
         entries,
+        reference: Vec::new(),
     })
 }
 
 /// Merges the parts of one job into one result per case. Refuses parts of
-/// different jobs (cases, directions or `N` differ), a missing or repeated
+/// different jobs (cases, directions, `N`, level or reference differ), a missing or repeated
 /// shard, and a pair that is missing or computed twice.
 pub fn merge(parts: &[Part]) -> Result<Vec<CaseResult>, CapabilityError> {
     let first = parts.first().ok_or_else(|| CapabilityError::Shard("no parts to merge".into()))?;
     let n = first.shard.n;
     let mut seen = vec![false; n];
     for p in parts {
-        if p.cases != first.cases || p.directions_deg != first.directions_deg || p.shard.n != n {
+        if p.cases != first.cases
+            || p.directions_deg != first.directions_deg
+            || p.shard.n != n
+            || p.level != first.level
+            || p.reference != first.reference
+        {
             return Err(CapabilityError::Shard(format!("part {}/{} belongs to another job", p.shard.k, p.shard.n)));
         }
         let k = p.shard.k;
@@ -167,6 +194,27 @@ mod tests {
         for bad in ["0/3", "4/3", "a/3", "3", "1/0", ""] {
             assert!(matches!(Shard::parse(bad), Err(CapabilityError::Shard(_))), "{bad}");
         }
+    }
+
+    #[test]
+    fn parts_of_another_level_are_refused() {
+        let part = |k, level| Part {
+            shard: Shard { k, n: 2 },
+            level,
+            cases: vec!["intact".into()],
+            directions_deg: vec![0.0],
+            entries: Vec::new(),
+            reference: Vec::new(),
+        };
+        let e = merge(&[part(1, Level::Static), part(2, Level::Dynamic)]).unwrap_err();
+        assert!(matches!(e, CapabilityError::Shard(m) if m.contains("another job")));
+        // Control: the same parts at one level pass the job check (and then
+        // miss their one entry).
+        let e = merge(&[part(1, Level::Dynamic), part(2, Level::Dynamic)]).unwrap_err();
+        assert!(matches!(e, CapabilityError::Shard(m) if m.contains("missing")));
+        // A part file written before `level` existed reads as static.
+        let old = r#"{"shard":{"k":1,"n":1},"cases":[],"directions_deg":[],"entries":[]}"#;
+        assert_eq!(serde_json::from_str::<Part>(old).unwrap().level, Level::Static);
     }
 
     #[test]

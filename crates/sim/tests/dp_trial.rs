@@ -84,3 +84,42 @@ fn weather_limit_is_not_above_the_quasi_static_one() {
         assert!(t - s <= 1.0, "{d}°: time-domain {t} above quasi-static {s}");
     }
 }
+
+/// Early stop on the real loop: a failing run stops at its breach with the
+/// breach time, saturated thrusters and verdict of the full-length run, and
+/// the bisection finds the same limit either way. Control: a held run is
+/// never shortened, and it gives the same excursion either way.
+#[test]
+fn early_stop_gives_the_limits_of_full_runs() {
+    use keel_capability::dynamic::{Trial, TrialSpec};
+    let t = trial(true, true, 900.0);
+    let curve = EnvironmentCurve::st0111_level1();
+    let a = DynamicAnalysis::new(curve.clone(), Criteria::default(), &[1], 2.0).unwrap();
+    let early = a.limit(&t, &case(), 90.0, &|| {}).unwrap();
+    let full = a.clone().with_full_runs().limit(&t, &case(), 90.0, &|| {}).unwrap();
+    assert_eq!(early.limit, full.limit);
+    // A diverged run stops in both modes; early stop also ends the others at their breach.
+    assert!(early.cost.steps < full.cost.steps);
+    assert_eq!(early.cost.runs, full.cost.runs);
+    let length = |c: &keel_capability::dynamic::DynamicCost| c.steps + c.steps_saved_early_stop;
+    assert_eq!(length(&early.cost), length(&full.cost));
+    assert_eq!(length(&early.cost), 9000 * early.cost.runs as u64);
+    let lost = case();
+    let spec = |wind: f64, early_stop: bool| TrialSpec {
+        case: &lost,
+        direction_deg: 90.0,
+        level: curve.at(wind),
+        seed: 1,
+        failure_at_s: None,
+        criteria: Criteria::default(),
+        early_stop,
+    };
+    let beyond = early.limit.wind_mps + 2.0;
+    let (e, f) = (t.run(&spec(beyond, true)).unwrap(), t.run(&spec(beyond, false)).unwrap());
+    assert!(e.breach_s.is_some() && e.breach_s == f.breach_s && e.saturated == f.saturated);
+    assert!(e.steps < f.steps && f.steps_saved == 0 && e.steps + e.steps_saved == f.steps);
+    assert!(!Criteria::default().accepts(&e) && !Criteria::default().accepts(&f));
+    let held = early.limit.wind_mps;
+    let (e, f) = (t.run(&spec(held, true)).unwrap(), t.run(&spec(held, false)).unwrap());
+    assert!(e.breach_s.is_none() && e == f && e.steps_saved == 0);
+}

@@ -8,7 +8,10 @@
 //! The excursion is measured on the true LF pose against the set-point after
 //! a start-up time `settle_s`, while the integral action and the observer's
 //! bias take up the mean load (ST-0111 Level 3 leaves the build-up out of the
-//! assessment); a failure transient is always inside the measured part. The
+//! assessment); a failure transient is always inside the measured part. A
+//! run stops at its first sample outside the spec's criteria when the spec
+//! allows it (the verdict cannot change after that), and reports the steps
+//! it saved. The
 //! wave spectrum is JONSWAP with γ = 3.3 and `T_p = T_z / 0.7775`
 //! (keel_capability::vessel::TZ_OVER_TP, DNV-RP-C205 §3.5.5), the same
 //! shape the quasi-static drift uses. With the waves switched off
@@ -38,6 +41,9 @@ pub struct WeatherTrial {
     pub settle_s: f64,
     /// A run whose LF position leaves this radius (m) is stopped as diverged.
     pub diverged_radius_m: f64,
+    /// A constant external body-frame load `[X, Y, N]` (N, N, N·m) in every
+    /// run, the quasi-static analysis's `external` force; zero by default.
+    pub external: [f64; 3],
     mean_loads: RigLoads,
 }
 
@@ -49,7 +55,7 @@ impl WeatherTrial {
     /// The embedded drift data's own errors (none in practice).
     pub fn new(base: ThrusterConfig, duration_s: f64) -> Result<Self, CapabilityError> {
         let mean_loads = exam_rig_loads(nalgebra::Vector3::zeros())?;
-        Ok(Self { base, duration_s, settle_s: 300.0, diverged_radius_m: 100.0, mean_loads })
+        Ok(Self { base, duration_s, settle_s: 300.0, diverged_radius_m: 100.0, external: [0.0; 3], mean_loads })
     }
 
     /// The configuration of one run: the base with the spec's environment
@@ -73,11 +79,14 @@ impl WeatherTrial {
             current_speed: Some(lvl.current.max(0.0)),
             current_direction_deg: from,
             seed: spec.seed,
-            extra_load: if !env0.waves && lvl.hs > 0.0 {
-                let d = self.mean_loads.drift_per_hs2(lvl.tz, spec.direction_deg.to_radians()) * lvl.hs * lvl.hs;
-                [d[0], d[1], d[2]]
-            } else {
-                [0.0; 3]
+            extra_load: {
+                let e = &self.external;
+                if !env0.waves && lvl.hs > 0.0 {
+                    let d = self.mean_loads.drift_per_hs2(lvl.tz, spec.direction_deg.to_radians()) * lvl.hs * lvl.hs;
+                    [d[0] + e[0], d[1] + e[1], d[2] + e[2]]
+                } else {
+                    *e
+                }
             },
             ..env0
         });
@@ -96,53 +105,75 @@ impl WeatherTrial {
 impl Trial for WeatherTrial {
     type Error = DpError;
 
+    /// One closed-loop run of `spec`. The excursion is measured from
+    /// `settle_s` (or from the failure, if earlier and after the start); the
+    /// first measured sample outside `spec.criteria` is the breach, where the
+    /// saturated thrusters stop being collected and, with `spec.early_stop`,
+    /// the run ends. A run off by more than `diverged_radius_m`, or whose
+    /// model refuses its state, is diverged and ends there.
     fn run(&self, spec: &TrialSpec<'_>) -> Result<Excursion, DpError> {
         let cfg = self.config(spec);
         let mut lp = cfg.build()?;
-        let runner = Runner::new(cfg.h, cfg.duration)?;
+        let total = Runner::new(cfg.h, cfg.duration)?.steps() as u64;
         let sp = cfg.setpoint;
         let f_max: Vec<f64> = lp.drive().layout().thrusters().iter().map(|t| t.max_thrust()).collect();
         let mut saturated = vec![false; f_max.len()];
         let (mut radius, mut heading, mut diverged) = (0.0_f64, 0.0_f64, false);
+        let mut breach_s = None;
         let r_div = self.diverged_radius_m;
-        let settle = self.settle_s.min(spec.failure_at_s.unwrap_or(f64::INFINITY));
-        let out = runner.try_run((), |_, _, _| -> Result<(), DpError> {
-            if diverged {
-                return Ok(());
-            }
+        let settle = match spec.failure_at_s {
+            Some(t) if t > 0.0 => self.settle_s.min(t),
+            _ => self.settle_s,
+        };
+        let mut steps = 0_u64;
+        while steps < total {
+            steps += 1;
             if let Err(e) = lp.step() {
-                return match e {
+                match e {
                     DpError::Model(_) => {
                         diverged = true;
-                        Ok(())
+                        breach_s.get_or_insert(lp.time());
+                        break;
                     }
-                    e => Err(e),
-                };
+                    e => return Err(e),
+                }
             }
             let x = lp.state();
             let r = (x[0] - sp[0]).hypot(x[1] - sp[1]);
             if r.is_nan() || r > r_div {
                 diverged = true;
-                return Ok(());
+                breach_s.get_or_insert(lp.time());
+                break;
             }
             if lp.time() > settle {
+                let psi = ssa(x[5] - sp[2]).abs().to_degrees();
                 radius = radius.max(r);
-                heading = heading.max(ssa(x[5] - sp[2]).abs());
+                heading = heading.max(psi);
+                if breach_s.is_some() {
+                    continue;
+                }
                 let thr = lp.drive().layout().thrusters();
                 for (i, &(n, _)) in lp.drive().actual().iter().enumerate() {
                     if thr[i].thrust(n).abs() >= 0.99 * f_max[i] {
                         saturated[i] = true;
                     }
                 }
+                if spec.criteria.breaks(r, psi) {
+                    breach_s = Some(lp.time());
+                    if spec.early_stop {
+                        break;
+                    }
+                }
             }
-            Ok(())
-        });
-        out?;
+        }
         Ok(Excursion {
             max_radius_m: radius,
-            max_heading_deg: heading.to_degrees(),
+            max_heading_deg: heading,
             saturated: saturated.iter().enumerate().filter(|(_, s)| **s).map(|(i, _)| i + 1).collect(),
             diverged,
+            breach_s,
+            steps,
+            steps_saved: total - steps,
         })
     }
 }
