@@ -424,6 +424,10 @@ fn run_dynamic(req: &Request, out: &Path, shard: Shard, start: Instant) -> Resul
     if !d.early_stop {
         analysis = analysis.with_full_runs();
     }
+    if job.external == [0.0; 3] {
+        // Nothing but the curve acts: calm is held whenever a rougher level is.
+        analysis = analysis.with_calm_held();
+    }
     let cases: Vec<FailureCase> = if d.failure_cases { job.cases.clone() } else { vec![FailureCase::intact()] };
     if let Some(t) = d.failure_at_s.filter(|_| cases.len() > 1) {
         analysis = analysis.with_failure_at(t).map_err(|e| run_err(format!("[dynamic] failure_at_s: {e}")))?;

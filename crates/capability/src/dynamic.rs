@@ -167,6 +167,7 @@ pub struct DynamicAnalysis {
     failure_at_s: Option<f64>,
     early_stop: bool,
     bracket_margin: f64,
+    calm_held: bool,
 }
 
 /// What a search cost, in runs and simulated steps, and what it saved.
@@ -236,6 +237,7 @@ impl DynamicAnalysis {
             failure_at_s: None,
             early_stop: true,
             bracket_margin: BRACKET_MARGIN_MPS,
+            calm_held: false,
         })
     }
 
@@ -258,6 +260,16 @@ impl DynamicAnalysis {
     pub fn with_bracket_margin(mut self, margin_mps: f64) -> Result<Self, CapabilityError> {
         self.bracket_margin = InvalidInput::check_non_negative("bracket_margin", Entry::Whole, margin_mps)?;
         Ok(self)
+    }
+
+    /// Take the calm end of the curve as held unless no midpoint is: run it
+    /// last, and only then, instead of right after the top. Right when
+    /// nothing but the curve's environment acts (no external force), where a
+    /// calm sea that is not held while a rougher one is cannot happen; it
+    /// saves one full-length run per direction.
+    pub fn with_calm_held(mut self) -> Self {
+        self.calm_held = true;
+        self
     }
 
     /// The acceptance criteria.
@@ -306,9 +318,10 @@ impl DynamicAnalysis {
     /// `quasi_static_mps` (m/s) in that direction, if given, to skip levels.
     ///
     /// The bisection is on the fixed dyadic points of `[0, V_max]`: the top
-    /// `V_max` first (held: the whole curve is held), then midpoints until
-    /// the bracket is narrower than the tolerance, the calm end last and only
-    /// when no midpoint held. A level is held when every seed's run is
+    /// `V_max` first (held: the whole curve is held), the calm end (not held:
+    /// the limit is 0), then midpoints until the bracket is narrower than the
+    /// tolerance; with [`with_calm_held`](Self::with_calm_held) the calm end
+    /// is run last and only when no midpoint held. A level is held when every seed's run is
     /// accepted; the seeds run in order and the first that fails ends the
     /// level.
     ///
@@ -452,6 +465,18 @@ struct Search<'a, T: Trial> {
 }
 
 impl<T: Trial> Search<'_, T> {
+    /// The limit when not even the calm end is held, `e` its excursion.
+    fn calm_not_held(&self, e: Excursion) -> DynamicLimit {
+        let limit = DirectionLimit {
+            direction_deg: self.direction_deg,
+            wind_mps: 0.0,
+            beaufort: 0,
+            limiting: e.saturated.clone(),
+            held_to_end: false,
+        };
+        DynamicLimit { limit, held: None, beyond: Some(e), cost: DynamicCost::default() }
+    }
+
     /// Whether the level at `wind` is held, with the worst excursion over
     /// seeds when it is and the first failing seed's when it is not; each
     /// level is run at most once per search.
@@ -533,6 +558,12 @@ impl<T: Trial> Search<'_, T> {
         } else {
             self.cost.runs_saved_bracket += n_seeds;
         }
+        if !a.calm_held {
+            let (ok, e) = self.level(0.0)?;
+            if !ok {
+                return Ok(Some(self.calm_not_held(e)));
+            }
+        }
         let (mut lo, mut hi) = (0.0, top);
         let mut held = None;
         while hi - lo > a.wind_tolerance {
@@ -569,14 +600,7 @@ impl<T: Trial> Search<'_, T> {
             None => {
                 let (ok, e) = self.level(0.0)?;
                 if !ok {
-                    let limit = DirectionLimit {
-                        direction_deg: self.direction_deg,
-                        wind_mps: 0.0,
-                        beaufort: 0,
-                        limiting: e.saturated.clone(),
-                        held_to_end: false,
-                    };
-                    return Ok(Some(DynamicLimit { limit, held: None, beyond: Some(e), cost: DynamicCost::default() }));
+                    return Ok(Some(self.calm_not_held(e)));
                 }
                 e
             }
@@ -726,6 +750,39 @@ mod tests {
         assert_eq!(e.limit, f.limit);
         assert!(e.limit.wind_mps < 32.6);
         assert_eq!(e.cost.steps_saved_early_stop, 0);
+    }
+
+    #[test]
+    fn assuming_calm_held_saves_one_run_and_changes_no_limit() {
+        let a = analysis(&[0]);
+        for k in [0.02, 0.2, 1e-4] {
+            let first = a.limit(&quadratic(k), &FailureCase::intact(), 0.0, &|| {}).unwrap();
+            let last = a.clone().with_calm_held().limit(&quadratic(k), &FailureCase::intact(), 0.0, &|| {}).unwrap();
+            assert_eq!(first.limit, last.limit, "k = {k}");
+            let saved = if first.limit.held_to_end { 0 } else { 1 };
+            assert_eq!(first.cost.runs, last.cost.runs + saved, "k = {k}");
+        }
+        // Control: a trial that fails the calm end only is at 0 with the calm
+        // run first, and the calm-held search reports what it found instead.
+        struct CalmFails;
+        impl Trial for CalmFails {
+            type Error = Never;
+            fn run(&self, spec: &TrialSpec<'_>) -> Result<Excursion, Never> {
+                let calm = spec.level.wind == 0.0;
+                Ok(Excursion {
+                    max_radius_m: if calm || spec.level.wind > 20.0 { 9.0 } else { 1.0 },
+                    max_heading_deg: 0.0,
+                    saturated: Vec::new(),
+                    diverged: false,
+                    breach_s: None,
+                    steps: 1,
+                    steps_saved: 0,
+                })
+            }
+        }
+        assert_eq!(a.limit(&CalmFails, &FailureCase::intact(), 0.0, &|| {}).unwrap().limit.wind_mps, 0.0);
+        let assumed = a.clone().with_calm_held().limit(&CalmFails, &FailureCase::intact(), 0.0, &|| {}).unwrap();
+        assert!(assumed.limit.wind_mps > 19.0);
     }
 
     #[test]
