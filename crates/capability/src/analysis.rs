@@ -136,6 +136,7 @@ pub struct Capability<L: LoadModel> {
     wind_tolerance: f64,
     force_tol: f64,
     moment_tol: f64,
+    shortcuts: bool,
 }
 
 /// The default bisection tolerance on the wind speed (m/s).
@@ -191,6 +192,7 @@ impl<L: LoadModel> Capability<L> {
             wind_tolerance: WIND_TOLERANCE,
             force_tol: 1e-6 * total,
             moment_tol: 1e-6 * total * arm,
+            shortcuts: true,
         })
     }
 
@@ -198,6 +200,15 @@ impl<L: LoadModel> Capability<L> {
     pub fn with_wind_tolerance(mut self, tol: f64) -> Result<Self, CapabilityError> {
         self.wind_tolerance = InvalidInput::check_positive("wind_tolerance", Entry::Whole, tol)?;
         Ok(self)
+    }
+
+    /// The same analysis solving every bisection level: no level is skipped
+    /// as beyond reach or above a ceiling. The reference the shortcuts of
+    /// [`limit_below`](Self::limit_below) are tested against; it gives the
+    /// same limits, with about half again as many solves.
+    pub fn with_every_level_solved(mut self) -> Self {
+        self.shortcuts = false;
+        self
     }
 
     /// The layout with the margins applied (the limits the balance uses).
@@ -244,6 +255,16 @@ impl<L: LoadModel> Capability<L> {
         direction: f64,
     ) -> Result<(bool, ConstrainedSolution), CapabilityError> {
         let demand = self.demand(level, direction)?;
+        self.meets(alloc, &demand)
+    }
+
+    /// Whether `alloc` meets `demand` (N, N, N·m), with the solution.
+    fn meets(
+        &self,
+        alloc: &mut Constrained,
+        demand: &Vector3<f64>,
+    ) -> Result<(bool, ConstrainedSolution), CapabilityError> {
+        let demand = *demand;
         let sol = match alloc.solve(&demand) {
             // The allocator's interior-point method can stall on a demand that
             // lies exactly on the boundary of what the thrusters reach (the
@@ -257,47 +278,153 @@ impl<L: LoadModel> Capability<L> {
         Ok((ok, sol))
     }
 
+    /// Whether `demand` lies so far beyond what `alloc`'s running thrusters
+    /// can produce, seen along the normal `c`, that no allocation meets it
+    /// within the tolerances: a certificate that [`holds`](Self::holds) would
+    /// answer "not held", without solving.
+    ///
+    /// Every force `τ = Σ_i B_i F_i` with `|F_i| ≤ F_max,i` (`B_i F_i =
+    /// [F_x, F_y, x_i F_y − y_i F_x]`) has `c·τ ≤ h(c) = Σ_i F_max,i
+    /// ‖B_iᵀ c‖`, the support function of the attainable set (a fixed
+    /// thruster's set lies inside the disc, so the bound holds for it too).
+    /// If `|slack_j| ≤ tol_j` then `c·demand ≤ h(c) + Σ_j |c_j| tol_j`; the
+    /// certificate is that this fails, with a relative margin of 1e-9 on
+    /// `h(c)` for the allocator's rounding.
+    fn beyond_reach(&self, alloc: &Constrained, demand: &Vector3<f64>, c: &Vector3<f64>) -> bool {
+        let failed = alloc.failed();
+        let h: f64 = self
+            .layout
+            .thrusters()
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| !failed.get(*i).copied().unwrap_or(false))
+            .map(|(_, t)| {
+                let r = t.position();
+                t.max_thrust() * (c[0] - c[2] * r[1]).hypot(c[1] + c[2] * r[0])
+            })
+            .sum();
+        let tol = (c[0].abs() + c[1].abs()) * self.force_tol + c[2].abs() * self.moment_tol;
+        c.dot(demand) > h * (1.0 + 1e-9) + tol
+    }
+
     /// The limit in `direction_deg` (degrees, from the bow, clockwise) for the
     /// allocator of one case, by bisection on the wind speed along the curve.
     pub fn limit(&self, alloc: &mut Constrained, direction_deg: f64) -> Result<DirectionLimit, CapabilityError> {
+        Ok(self.limit_below(alloc, direction_deg, f64::INFINITY)?.0)
+    }
+
+    /// [`limit`](Self::limit) knowing that no level at or above `ceiling`
+    /// (m/s) is held, with the lowest level found not held (`∞` when the
+    /// whole curve is held).
+    ///
+    /// The bisection is on the fixed dyadic points of `[0, V_max]`, so its
+    /// path is the same with or without shortcuts, except that a midpoint is
+    /// taken as not held without a solve when it lies at or above `ceiling`,
+    /// or when its demand is beyond reach along the dual normal of the last
+    /// demand not met (a support-function certificate: no allocation within
+    /// the thrust limits meets it within the tolerances, so the solve could
+    /// only say "not held"). The bracket's end is
+    /// solved at the end if it was skipped (its solution names the limiting
+    /// thrusters); should it hold after all, the search is redone without
+    /// the ceiling. A ceiling from a case with a subset of the failed
+    /// thrusters (intact for every case) is right: what fewer thrusters hold,
+    /// more hold too. So the answer equals [`limit`](Self::limit)'s bit for
+    /// bit, given the monotonicity in the level the bisection assumes.
+    pub fn limit_below(
+        &self,
+        alloc: &mut Constrained,
+        direction_deg: f64,
+        ceiling: f64,
+    ) -> Result<(DirectionLimit, f64), CapabilityError> {
         InvalidInput::check_finite("direction_deg", Entry::Whole, direction_deg)?;
+        if ceiling.is_nan() {
+            return Err(InvalidInput::scalar("ceiling", ceiling, Reason::NotFinite).into());
+        }
+        let ceiling = if self.shortcuts { ceiling } else { f64::INFINITY };
+        match self.search(alloc, direction_deg, ceiling)? {
+            Some(found) => Ok(found),
+            None => self.search(alloc, direction_deg, f64::INFINITY)?.ok_or_else(|| {
+                // Without a ceiling nothing is skipped, so nothing can contradict it.
+                InvalidInput::scalar("ceiling", ceiling, Reason::Singular).into()
+            }),
+        }
+    }
+
+    /// One bisection pass of [`limit_below`](Self::limit_below); `None` when
+    /// the skipped bracket end holds.
+    fn search(
+        &self,
+        alloc: &mut Constrained,
+        direction_deg: f64,
+        ceiling: f64,
+    ) -> Result<Option<(DirectionLimit, f64)>, CapabilityError> {
         let beta = direction_deg.to_radians();
         let top = self.curve.max_wind();
-        let (held, mut beyond) = self.holds(alloc, &self.curve.at(top), beta)?;
-        if held {
-            return Ok(DirectionLimit {
-                direction_deg,
-                wind_mps: top,
-                beaufort: self.curve.beaufort(top),
-                limiting: Vec::new(),
-                held_to_end: true,
-            });
+        let mut beyond = None;
+        if top < ceiling {
+            let (held, sol) = self.holds(alloc, &self.curve.at(top), beta)?;
+            if held {
+                let limit = DirectionLimit {
+                    direction_deg,
+                    wind_mps: top,
+                    beaufort: self.curve.beaufort(top),
+                    limiting: Vec::new(),
+                    held_to_end: true,
+                };
+                return Ok(Some((limit, f64::INFINITY)));
+            }
+            beyond = Some(sol);
         }
         let (held0, at_zero) = self.holds(alloc, &self.curve.at(0.0), beta)?;
-        let mut lo = 0.0;
-        if held0 {
-            let mut hi = top;
+        let (mut lo, mut hi) = (0.0, top);
+        // The normal of the last demand not met, for `beyond_reach`.
+        let mut normal = beyond.as_ref().map(|s: &ConstrainedSolution| s.dual_demand).filter(|_| self.shortcuts);
+        let beyond = if held0 {
             while hi - lo > self.wind_tolerance {
                 let mid = 0.5 * (lo + hi);
-                let (ok, sol) = self.holds(alloc, &self.curve.at(mid), beta)?;
+                if mid >= ceiling {
+                    hi = mid;
+                    beyond = None;
+                    continue;
+                }
+                let demand = self.demand(&self.curve.at(mid), beta)?;
+                if normal.is_some_and(|c| self.beyond_reach(alloc, &demand, &c)) {
+                    hi = mid;
+                    beyond = None;
+                    continue;
+                }
+                let (ok, sol) = self.meets(alloc, &demand)?;
                 if ok {
                     lo = mid;
                 } else {
                     hi = mid;
-                    beyond = sol;
+                    normal = Some(sol.dual_demand).filter(|_| self.shortcuts);
+                    beyond = Some(sol);
+                }
+            }
+            match beyond {
+                Some(sol) => sol,
+                None => {
+                    let (ok, sol) = self.holds(alloc, &self.curve.at(hi), beta)?;
+                    if ok {
+                        return Ok(None);
+                    }
+                    sol
                 }
             }
         } else {
             // Not even calm is held (an external force beyond the thrusters).
-            beyond = at_zero;
-        }
-        Ok(DirectionLimit {
+            hi = 0.0;
+            at_zero
+        };
+        let limit = DirectionLimit {
             direction_deg,
             wind_mps: lo,
             beaufort: if held0 { self.curve.beaufort(lo) } else { 0 },
             limiting: beyond.active_limits().iter().map(|i| i + 1).collect(),
             held_to_end: false,
-        })
+        };
+        Ok(Some((limit, hi)))
     }
 
     /// The limits of `case` in every direction of `directions_deg`, computed
@@ -355,4 +482,42 @@ pub fn envelope(cases: &[CaseResult]) -> Option<Vec<(DirectionLimit, String)>> {
             Some((worst.directions[k].clone(), worst.case.clone()))
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{CoefficientLoads, CoefficientTable};
+
+    fn cap() -> Capability<CoefficientLoads> {
+        let wind = CoefficientTable::sampled(36, |b| Vector3::new(-b.cos(), -1.4 * b.sin(), -5.0 * b.sin()) * 6e3);
+        let zero = CoefficientTable::sampled(1, |_| Vector3::zeros());
+        let (Ok(wind), Ok(zero)) = (wind, zero) else { panic!("tables") };
+        let loads = CoefficientLoads { wind, current: zero.clone(), drift: zero, external: Vector3::zeros() };
+        let layout = ThrusterLayout::exam2018();
+        Capability::new(&layout, &[1.0; 4], &Margins::default(), loads, EnvironmentCurve::st0111_level1())
+            .unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// The certificate fires on a demand well beyond the limit (so the
+    /// equality tests of the shortcuts can fail) and never on one held.
+    #[test]
+    fn beyond_reach_certifies_far_demands_and_never_a_held_one() {
+        let cap = cap();
+        for case in [FailureCase::intact(), FailureCase::single(2)] {
+            let mut alloc = cap.allocator(&case).unwrap_or_else(|e| panic!("{e}"));
+            for dir in [0.0, 40.0, 90.0, 135.0] {
+                let lim = cap.limit(&mut alloc, dir).unwrap_or_else(|e| panic!("{e}"));
+                assert!(!lim.held_to_end && lim.wind_mps > 5.0, "{} {dir}: {lim:?}", case.name());
+                let beta = f64::to_radians(dir);
+                let at = |w: f64| cap.demand(&cap.curve().at(w), beta).unwrap_or_else(|e| panic!("{e}"));
+                let (ok, beyond) = cap.meets(&mut alloc, &at(lim.wind_mps + 0.01)).unwrap_or_else(|e| panic!("{e}"));
+                assert!(!ok);
+                let c = beyond.dual_demand;
+                assert!(cap.beyond_reach(&alloc, &at(1.5 * lim.wind_mps), &c), "{} {dir}", case.name());
+                // Control: the demand at the limit is held, and not certified.
+                assert!(!cap.beyond_reach(&alloc, &at(lim.wind_mps), &c), "{} {dir}", case.name());
+            }
+        }
+    }
 }

@@ -6,7 +6,9 @@
 //! Shard `K` of `N` (1-based `K`) takes the pairs whose position `p` in that
 //! list has `p mod N = K − 1`: strided, so every shard gets a share of every
 //! case. Each pair's limit depends only on the pair (the allocator has no
-//! warm start), so the merged parts equal a single run bit for bit.
+//! warm start, and a failure pair's search below the intact limit gives the
+//! answer of an unbracketed one), so the merged parts equal a single run bit
+//! for bit.
 
 use crate::{Capability, CapabilityError, CaseResult, DirectionLimit, FailureCase, LoadModel};
 use rayon::prelude::*;
@@ -87,6 +89,14 @@ pub struct Part {
 }
 
 /// Computes shard `shard` of the job `cases × directions_deg`, in parallel.
+///
+/// When the job has an intact case (no thruster failed), its limits are
+/// found first, in every direction the shard needs (its own intact pairs and
+/// the directions of its failure pairs, so a shard may compute an intact
+/// limit it does not own), and each failure pair is searched below the
+/// intact one ([`Capability::limit_below`]): a level intact does not hold,
+/// no failure holds. The answers equal independent searches, so parts still
+/// merge to one run's result bit for bit.
 pub fn compute<L: LoadModel>(
     analysis: &Capability<L>,
     cases: &[FailureCase],
@@ -96,28 +106,52 @@ pub fn compute<L: LoadModel>(
     let nd = directions_deg.len();
     let owned: Vec<(usize, usize)> =
         (0..cases.len() * nd).filter(|&p| shard.owns(p)).map(|p| (p / nd, p % nd)).collect();
+    let threads = rayon::current_num_threads().max(1) * 4;
     // Contiguous runs of one case share an allocator.
-    let chunk = owned.len().div_ceil(rayon::current_num_threads().max(1) * 4).max(1);
-    let parts: Vec<Result<Vec<PartEntry>, CapabilityError>> = owned
-        .par_chunks(chunk)
-        .map(|items| {
-            let mut out = Vec::with_capacity(items.len());
-            let mut current: Option<(usize, keel_allocation::constrained::Constrained)> = None;
-            for &(c, d) in items {
-                if current.as_ref().is_none_or(|(cc, _)| *cc != c) {
-                    current = Some((c, analysis.allocator(&cases[c])?));
-                }
-                if let Some((_, alloc)) = current.as_mut() {
-                    let limit = analysis.limit(alloc, directions_deg[d])?;
-                    out.push(PartEntry { case: c, direction: d, limit });
-                }
+    let solve = |items: &[(usize, usize)], ceiling: &dyn Fn(usize) -> f64| {
+        let mut out = Vec::with_capacity(items.len());
+        let mut current: Option<(usize, keel_allocation::constrained::Constrained)> = None;
+        for &(c, d) in items {
+            if current.as_ref().is_none_or(|(cc, _)| *cc != c) {
+                current = Some((c, analysis.allocator(&cases[c])?));
             }
-            Ok(out)
-        })
-        .collect();
+            if let Some((_, alloc)) = current.as_mut() {
+                out.push(analysis.limit_below(alloc, directions_deg[d], ceiling(d))?);
+            }
+        }
+        Ok::<_, CapabilityError>(out)
+    };
+    let in_parallel = |items: &[(usize, usize)], ceiling: &(dyn Fn(usize) -> f64 + Sync)| {
+        let chunk = items.len().div_ceil(threads).max(1);
+        let parts: Vec<Result<Vec<(DirectionLimit, f64)>, CapabilityError>> =
+            items.par_chunks(chunk).map(|part| solve(part, ceiling)).collect();
+        let mut all = Vec::with_capacity(items.len());
+        for p in parts {
+            all.extend(p?);
+        }
+        Ok::<_, CapabilityError>(all)
+    };
+    let intact = cases.iter().position(|c| c.failed().is_empty());
+    // The intact limit and the lowest level it does not hold, per direction.
+    let mut base: Vec<Option<(DirectionLimit, f64)>> = vec![None; nd];
+    if let Some(i) = intact {
+        let mut need = vec![false; nd];
+        for &(_, d) in &owned {
+            need[d] = true;
+        }
+        let items: Vec<(usize, usize)> = (0..nd).filter(|&d| need[d]).map(|d| (i, d)).collect();
+        for (&(_, d), found) in items.iter().zip(in_parallel(&items, &|_| f64::INFINITY)?) {
+            base[d] = Some(found);
+        }
+    }
+    let others: Vec<(usize, usize)> = owned.iter().copied().filter(|&(c, _)| Some(c) != intact).collect();
+    let ceiling = |d: usize| base[d].as_ref().map_or(f64::INFINITY, |(_, hi)| *hi);
+    let mut rest = in_parallel(&others, &ceiling)?.into_iter();
     let mut entries = Vec::with_capacity(owned.len());
-    for p in parts {
-        entries.extend(p?);
+    for &(c, d) in &owned {
+        let found = if Some(c) == intact { base[d].clone() } else { rest.next() };
+        let (limit, _) = found.ok_or_else(|| CapabilityError::Shard(format!("pair ({c}, {d}) was not computed")))?;
+        entries.push(PartEntry { case: c, direction: d, limit });
     }
     Ok(Part {
         shard,

@@ -213,6 +213,57 @@ fn shards_merged_equal_one_run() {
     }
 }
 
+/// The searches' shortcuts (levels beyond reach certified without a solve,
+/// failure cases searched below the intact limit) give the limits of a
+/// search that solves every level, bit for bit, for every case over the rose.
+#[test]
+fn shortcuts_give_the_limits_of_every_level_solved() {
+    let cap = analysis();
+    let plain = analysis().with_every_level_solved();
+    let mut cases = vec![FailureCase::intact()];
+    cases.extend((0..4).map(FailureCase::single));
+    cases.push(FailureCase::group("port pair", &[1, 3], 4).unwrap());
+    let dirs: Vec<f64> = (0..360).step_by(5).map(f64::from).collect();
+    let fast = shard::merge(&[shard::compute(&cap, &cases, &dirs, Shard::WHOLE).unwrap()]).unwrap();
+    for (case, got) in cases.iter().zip(&fast) {
+        let mut alloc = plain.allocator(case).unwrap();
+        for (&d, l) in dirs.iter().zip(&got.directions) {
+            assert_eq!(*l, plain.limit(&mut alloc, d).unwrap(), "{} from {d}°", case.name());
+        }
+    }
+    // Control: a ceiling far below the limit is caught by the confirming
+    // solve, and the answer is still the plain one.
+    let mut alloc = cap.allocator(&FailureCase::single(0)).unwrap();
+    let mut reference = plain.allocator(&FailureCase::single(0)).unwrap();
+    let (low, _) = cap.limit_below(&mut alloc, 30.0, 1.0).unwrap();
+    assert!(low.wind_mps > 2.0);
+    assert_eq!(low, plain.limit(&mut reference, 30.0).unwrap());
+    assert!(cap.limit_below(&mut alloc, 30.0, f64::NAN).is_err());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    /// Over random load magnitudes, external forces and directions the
+    /// certificate never skips a level the solver would hold.
+    #[test]
+    fn skipping_levels_beyond_reach_never_changes_a_limit(
+        scale in 0.3f64..3.0,
+        ext in prop::array::uniform3(-4e5f64..4e5),
+        dir in 0.0f64..360.0,
+        case in 0usize..5,
+    ) {
+        let mut loads = symmetric_loads();
+        loads.wind = CoefficientTable::sampled(36, |b: f64| Vector3::new(-b.cos(), -b.sin(), -5.0 * b.sin()) * 2.5e3 * scale).unwrap();
+        loads.external = Vector3::new(ext[0], ext[1], ext[2] * 40.0);
+        let build = || Capability::new(&ThrusterLayout::exam2018(), &[1.0; 4], &Margins::default(), loads.clone(), EnvironmentCurve::st0111_level1()).unwrap();
+        let (cap, plain) = (build(), build().with_every_level_solved());
+        let case = if case == 0 { FailureCase::intact() } else { FailureCase::single(case - 1) };
+        let a = cap.limit(&mut cap.allocator(&case).unwrap(), dir).unwrap();
+        let b = plain.limit(&mut plain.allocator(&case).unwrap(), dir).unwrap();
+        prop_assert_eq!(a, b);
+    }
+}
+
 #[test]
 fn bad_failure_groups_are_refused() {
     assert!(matches!(FailureCase::group("sb1", &[], 4), Err(CapabilityError::EmptyGroup { .. })));
