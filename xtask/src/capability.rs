@@ -98,8 +98,9 @@ pub struct DynamicConfig {
     /// Also run the failure cases of the static level (`single_failures`,
     /// `[[group]]`), not only intact; each case costs as much as intact.
     pub failure_cases: bool,
-    /// When a failure case's thrusters are lost (s, `0 ≤ t < duration_s`): a
-    /// failure transient after the start-up; `0` loses them from the start.
+    /// When a failure case's thrusters are lost (s, `0 ≤ t < duration_s`,
+    /// checked when `failure_cases` is on): a failure transient after the
+    /// start-up; `0` loses them from the start.
     pub failure_at_s: Option<f64>,
     /// Stop a failing run at its breach (the verdict cannot change).
     pub early_stop: bool,
@@ -229,7 +230,7 @@ fn build(req: &Request) -> Result<Job, Error> {
     let analysis = Capability::new(&layout, &[1.0; 4], &cfg.margins, loads, curve)
         .map_err(|e| config_key(file.as_ref(), "margins", e.to_string()))?;
     let d = &cfg.dynamic;
-    if let Some(t) = d.failure_at_s
+    if let Some(t) = d.failure_at_s.filter(|_| d.failure_cases)
         && !(t.is_finite() && t >= 0.0 && t < d.duration_s)
     {
         return Err(config_key(

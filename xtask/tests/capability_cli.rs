@@ -171,7 +171,8 @@ fn bad_dynamic_configs_are_one_error_line_naming_the_key() {
     for (text, key) in [
         ("[[group]]\nname = \"A\"\nthrusters = [5]\n[dynamic]\nfailure_cases = true\n", "group[0]"),
         ("[[group]]\nname = \"A\"\nthrusters = []\n", "group[0]"),
-        ("[dynamic]\nduration_s = 600.0\nfailure_at_s = 600.0\n", "dynamic.failure_at_s"),
+        ("[dynamic]\nduration_s = 600.0\nfailure_cases = true\nfailure_at_s = 600.0\n", "dynamic.failure_at_s"),
+        ("[dynamic]\nduration_s = 600.0\nfailure_cases = true\n", "dynamic.failure_at_s"),
         ("[dynamic]\nbracket_margin = -1.0\n", "dynamic.bracket_margin"),
     ] {
         let cfg = dir.path().join("cap.toml");
