@@ -1,29 +1,66 @@
-//! Repeatable cost of the constrained solve for callgrind: runs the two
-//! `alloc_constrained` bench demands alternately `N` times (first argument,
-//! default 1000). Per-solve instructions = (Ir(N) − Ir(0)) / N:
+//! Repeatable cost of one solve for callgrind: runs the two bench demands
+//! alternately `N` times (first argument, default 1000) with the allocator
+//! the second argument names: `constrained` (default, as `alloc_constrained`),
+//! `slack` (the slack demand of `alloc_constrained_slack`) or `rate` (the
+//! rate-aware loop of `alloc_rate_aware`). Per-solve instructions =
+//! (Ir(N) − Ir(0)) / N:
 //!
 //! ```text
-//! valgrind --tool=callgrind target/release/examples/solve_count 0
-//! valgrind --tool=callgrind target/release/examples/solve_count 1000
+//! valgrind --tool=callgrind target/release/examples/solve_count 0 rate
+//! valgrind --tool=callgrind target/release/examples/solve_count 1000 rate
 //! ```
 #![allow(clippy::unwrap_used, missing_docs)]
 
-use keel_allocation::Constrained;
+use keel_allocation::{Constrained, ForbiddenSector, PowerModel, RateAware};
 use keel_models::thruster::ThrusterLayout;
 use nalgebra::Vector3;
 use std::hint::black_box;
 
 fn main() {
     let n: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(1000);
+    let which = std::env::args().nth(2).unwrap_or_else(|| "constrained".into());
     let layout = ThrusterLayout::exam2018();
-    let mut con = Constrained::new(&layout, &[1.0; 4]).unwrap();
     let demands = [Vector3::new(-3.0e5, 1.2e5, 2.0e7), Vector3::new(2.5e6, 1.5e6, 6.0e7)];
     let mut iters = [0u32; 2];
-    let mut conic = 0;
-    for k in 0..n {
-        let s = con.solve(black_box(&demands[k % 2])).unwrap();
-        iters[k % 2] = s.iterations;
-        conic += usize::from(s.method == keel_allocation::SolveMethod::Conic);
+    match which.as_str() {
+        "rate" => {
+            let mut ra = RateAware::new(&layout, &[1.0; 4], 0.1).unwrap();
+            for i in 0..4 {
+                let a = 90.0 * i as f64;
+                let s = [ForbiddenSector::from_degrees(a + 30.0, a + 60.0).unwrap()];
+                ra.set_forbidden_sectors(i, &s).unwrap();
+            }
+            ra.set_power_limit(&[PowerModel::exam2018(); 4], 15e6).unwrap();
+            ra.set_state(&[(1.0, 0.0); 4]).unwrap();
+            let mut stalled = 0;
+            for k in 0..n {
+                let s = ra.solve(black_box(&demands[k % 2])).unwrap();
+                iters[k % 2] = s.iterations;
+                stalled += usize::from(!s.converged);
+            }
+            println!("{n} rate-aware solves ({stalled} stalled); last iterations {} and {}", iters[0], iters[1]);
+        }
+        "slack" => {
+            let mut con = Constrained::new(&layout, &[1.0; 4]).unwrap();
+            let slack = [Vector3::new(-3.0e5, 1.2e5, 2.0e7), Vector3::new(2.0e5, -1.0e5, -1.0e7)];
+            for k in 0..n {
+                let s = con.solve(black_box(&slack[k % 2])).unwrap();
+                iters[k % 2] = s.iterations;
+            }
+            println!("{n} slack constrained solves; iterations {} and {}", iters[0], iters[1]);
+        }
+        _ => {
+            let mut con = Constrained::new(&layout, &[1.0; 4]).unwrap();
+            let mut conic = 0;
+            for k in 0..n {
+                let s = con.solve(black_box(&demands[k % 2])).unwrap();
+                iters[k % 2] = s.iterations;
+                conic += usize::from(s.method == keel_allocation::SolveMethod::Conic);
+            }
+            println!(
+                "{n} solves ({conic} by the conic fallback); iterations feasible {} saturating {}",
+                iters[0], iters[1]
+            );
+        }
     }
-    println!("{n} solves ({conic} by the conic fallback); iterations feasible {} saturating {}", iters[0], iters[1]);
 }

@@ -1,6 +1,6 @@
-//! A small dense primal-dual interior-point method for the per-sample problem
-//! of [`crate::RateAware`], in scaled units (forces per unit of each
-//! thruster's `F_max`, demand per unit of `τ_ref`):
+//! A small primal-dual interior-point method for the per-sample problem of
+//! [`crate::RateAware`], in scaled units (forces per unit of each thruster's
+//! `F_max`, demand per unit of `τ_ref`):
 //!
 //! ```text
 //! min  ½ Σ_i p_i |f_i|² + Σ_j c_j (s⁺_j + s⁻_j)
@@ -11,25 +11,41 @@
 //! ```
 //!
 //! `s⁻` is eliminated (`s⁻ = s⁺ − (b − Σ A f) ≥ 0` becomes an inequality),
-//! so the unknowns are `x = (f_1, …, f_8, s⁺)` (19 numbers, fixed size; an
-//! absent or failed thruster has `A_i = 0` and no constraint, so its `f_i`
-//! stays zero). Every constraint is convex and smooth, `g_k(x) + w_k = 0`,
+//! so the unknowns are `x = (f_1, …, f_n, s⁺)` (at most 19 numbers, fixed
+//! size). Every constraint is convex and smooth, `g_k(x) + w_k = 0`,
 //! `w_k ≥ 0`, multiplier `λ_k ≥ 0`; Newton's method on the perturbed KKT
-//! conditions `λ_k w_k = σμ` with Mehrotra's predictor–corrector, the
-//! Newton matrix `∇²L + Σ (λ_k/w_k) ∇g_k ∇g_kᵀ` factorized by a fixed-size
-//! Cholesky (Nocedal & Wright, *Numerical Optimization*, 2nd ed., §19.1–19.3).
+//! conditions `λ_k w_k = σμ` with Mehrotra's predictor–corrector (Nocedal &
+//! Wright, *Numerical Optimization*, 2nd ed., §19.1–19.3), whose matrix is
+//! `∇²L + Σ_k (λ_k/w_k) ∇g_k ∇g_kᵀ`.
+//!
+//! **The Newton system, block-wise.** Every constraint but four touches one
+//! thruster, so that matrix is a block-diagonal `D` (a 2 × 2 block per
+//! thruster, a diagonal entry per `s⁺_j`) plus four rank-one terms: the three
+//! `s⁻_j ≥ 0` rows (coupling every force with `s⁺_j`) and the power row
+//! (coupling every force). Each step first eliminates `s⁺` exactly (it
+//! leaves `D_f + Σ_j e_j a_j a_jᵀ + d_P g_P g_Pᵀ` on the forces,
+//! `e_j = 1/(w_j⁺/λ_j⁺ + w_j⁻/λ_j⁻)`, computed without cancellation), then
+//! solves that by the Woodbury identity: one 2 × 2 Cholesky per thruster
+//! and one 4 × 4 Cholesky of the capacitance
+//! `diag(1/e, 1/d_P) + Uᵀ D_f⁻¹ U`, `U = [a_1 a_2 a_3 g_P]` (Golub & Van Loan,
+//! *Matrix Computations*, 4th ed., §2.1.4). Its three `τ` rows are the same
+//! Schur system in demand space as [`crate::Constrained`]'s; the power row is
+//! the Sherman–Morrison update of it by the single constraint that couples all
+//! thrusters. The cost grows linearly with the number of thrusters; there is
+//! no dense 19 × 19 factorization and no heap allocation.
+
+// Per-thruster data lives in parallel fixed-size arrays indexed by slot; an
+// index loop over the slots in use reads better than zipping five of them.
+#![allow(clippy::needless_range_loop)]
 
 use crate::MAX_THRUSTERS;
-use nalgebra::{Matrix2, Matrix3x2, SMatrix, SVector, Vector2, Vector3};
-
-/// Unknowns: two force components per thruster slot, three slacks.
-pub(crate) const NV: usize = 2 * MAX_THRUSTERS + 3;
-type VecN = SVector<f64, NV>;
-type MatN = SMatrix<f64, NV, NV>;
+use nalgebra::{Matrix2, Matrix2x4, Matrix3x2, Matrix4, Vector2, Vector3, Vector4};
 
 /// Half-planes per thruster at most (two wedge edges, a thrust-rate bound,
 /// a second bound for a fixed-direction thruster).
 const MAX_LIN: usize = 4 * MAX_THRUSTERS;
+/// Constraints at most: half-planes, discs, `s⁺ ≥ 0`, `s⁻ ≥ 0`, power.
+const MAX_CON: usize = MAX_LIN + MAX_THRUSTERS + 7;
 /// Smoothing of `|f|^{3/2}` at zero force (per unit of `F_max`): the power
 /// model overstates a thruster's power by at most `ε^{3/2}` = 3e-5 of its
 /// full power, so the limit is never exceeded on its account.
@@ -55,6 +71,9 @@ pub(crate) struct HalfPlane {
 /// The per-sample problem.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Qcqp {
+    /// Thruster slots in use (the layout's length); slots at and past it take
+    /// no part.
+    pub n: usize,
     /// Scaled `T_e` columns per thruster (zero when absent).
     pub a: [Matrix3x2<f64>; MAX_THRUSTERS],
     /// Scaled weights.
@@ -82,20 +101,61 @@ pub(crate) struct QcqpSolution {
     pub iterations: u32,
 }
 
-/// Constraint index ranges: half-planes, discs, `s⁺ ≥ 0`, `s⁻ ≥ 0`, power.
+/// A vector in the space of the unknowns: forces and `s⁺`.
 #[derive(Clone, Copy)]
-enum Kind {
-    Lin(usize),
-    Disc(usize),
-    SPlus(usize),
-    SMinus(usize),
-    Power,
+struct Primal {
+    f: [Vector2<f64>; MAX_THRUSTERS],
+    s: Vector3<f64>,
+}
+
+impl Primal {
+    fn zeros() -> Self {
+        Self { f: [Vector2::zeros(); MAX_THRUSTERS], s: Vector3::zeros() }
+    }
+}
+
+/// Where each constraint sits in the flat arrays of slacks and multipliers:
+/// half-planes `0..n_lin`, then the discs in thruster order, then
+/// `s⁺_j ≥ 0` and `s⁻_j ≥ 0` alternately, then the power.
+#[derive(Clone, Copy)]
+struct Layout {
+    /// Index of thruster `i`'s disc, `usize::MAX` for none.
+    disc: [usize; MAX_THRUSTERS],
+    /// Index of `s⁺_0 ≥ 0`; `s⁻_j ≥ 0` is at `sp + 2j + 1`.
+    sp: usize,
+    /// Index of the power constraint, if any.
+    power: Option<usize>,
+    /// Number of constraints.
+    m: usize,
+}
+
+/// One iteration's derivatives of the nonlinear constraints.
+#[derive(Clone, Copy)]
+struct Local {
+    /// `f_i / t_i` per disc (the disc's gradient).
+    disc_grad: [Vector2<f64>; MAX_THRUSTERS],
+    /// `π_i ∇φ(f_i)` (the power constraint's gradient, per thruster).
+    power_grad: [Vector2<f64>; MAX_THRUSTERS],
+    /// `Σ A_i f_i`.
+    produced: Vector3<f64>,
+    /// `Σ π_i φ(f_i)`.
+    power_value: f64,
+}
+
+/// The factorized Newton matrix (see the module documentation).
+struct Newton {
+    /// `D_f⁻¹` per thruster.
+    dinv: [Matrix2<f64>; MAX_THRUSTERS],
+    /// `D_f⁻¹ U_i` per thruster, `U_i = [A_iᵀ | π_i ∇φ_i]`.
+    v: [Matrix2x4<f64>; MAX_THRUSTERS],
+    /// Cholesky factor of the capacitance matrix.
+    cap: nalgebra::Cholesky<f64, nalgebra::Const<4>>,
 }
 
 /// `φ(f) = (|f|² + ε²)^{3/4}`, its gradient and Hessian.
 fn phi(f: &Vector2<f64>) -> (f64, Vector2<f64>, Matrix2<f64>) {
     let q = f.norm_squared() + POWER_EPS * POWER_EPS;
-    let q14 = q.powf(-0.25);
+    let q14 = 1.0 / q.sqrt().sqrt();
     let val = q * q14;
     let grad = 1.5 * q14 * f;
     let hess = 1.5 * (q14 * Matrix2::identity() - 0.5 * q14 / q * (f * f.transpose()));
@@ -103,246 +163,321 @@ fn phi(f: &Vector2<f64>) -> (f64, Vector2<f64>, Matrix2<f64>) {
 }
 
 impl Qcqp {
-    fn kinds(&self, out: &mut [Kind; MAX_LIN + MAX_THRUSTERS + 7]) -> usize {
-        let mut m = 0;
-        for k in 0..self.n_lin {
-            out[m] = Kind::Lin(k);
-            m += 1;
-        }
-        for i in 0..MAX_THRUSTERS {
+    fn layout(&self) -> Layout {
+        let mut disc = [usize::MAX; MAX_THRUSTERS];
+        let mut m = self.n_lin;
+        for i in 0..self.n {
             if self.disc[i].is_some() {
-                out[m] = Kind::Disc(i);
+                disc[i] = m;
                 m += 1;
             }
         }
-        for j in 0..3 {
-            out[m] = Kind::SPlus(j);
-            out[m + 1] = Kind::SMinus(j);
-            m += 2;
-        }
-        if self.power.is_some() {
-            out[m] = Kind::Power;
+        let sp = m;
+        m += 6;
+        let power = self.power.map(|_| {
             m += 1;
-        }
-        m
+            m - 1
+        });
+        Layout { disc, sp, power, m }
     }
 
-    fn produced(&self, x: &VecN) -> Vector3<f64> {
-        let mut t = Vector3::zeros();
-        for i in 0..MAX_THRUSTERS {
-            t += self.a[i] * force(x, i);
+    fn local(&self, x: &Primal) -> Local {
+        let mut l = Local {
+            disc_grad: [Vector2::zeros(); MAX_THRUSTERS],
+            power_grad: [Vector2::zeros(); MAX_THRUSTERS],
+            produced: Vector3::zeros(),
+            power_value: 0.0,
+        };
+        for i in 0..self.n {
+            l.produced += self.a[i] * x.f[i];
+            if let Some(t) = self.disc[i] {
+                l.disc_grad[i] = x.f[i] / t;
+            }
         }
-        t
-    }
-
-    /// `g_k(x)`.
-    fn value(&self, k: Kind, x: &VecN, produced: &Vector3<f64>) -> f64 {
-        match k {
-            Kind::Lin(l) => {
-                let h = &self.lin[l];
-                h.a.dot(&force(x, h.thruster)) - h.r
-            }
-            Kind::Disc(i) => {
-                let t = self.disc[i].unwrap_or(1.0);
-                (force(x, i).norm_squared() - t * t) / (2.0 * t)
-            }
-            Kind::SPlus(j) => -x[2 * MAX_THRUSTERS + j],
-            Kind::SMinus(j) => self.b[j] - produced[j] - x[2 * MAX_THRUSTERS + j],
-            Kind::Power => match &self.power {
-                Some((w, cap)) => (0..MAX_THRUSTERS).map(|i| w[i] * phi(&force(x, i)).0).sum::<f64>() - cap,
-                None => 0.0,
-            },
-        }
-    }
-
-    /// `v += scale · ∇g_k(x)`.
-    fn add_grad(&self, k: Kind, x: &VecN, scale: f64, v: &mut VecN) {
-        match k {
-            Kind::Lin(l) => {
-                let h = &self.lin[l];
-                v[2 * h.thruster] += scale * h.a.x;
-                v[2 * h.thruster + 1] += scale * h.a.y;
-            }
-            Kind::Disc(i) => {
-                let t = self.disc[i].unwrap_or(1.0);
-                v[2 * i] += scale * x[2 * i] / t;
-                v[2 * i + 1] += scale * x[2 * i + 1] / t;
-            }
-            Kind::SPlus(j) => v[2 * MAX_THRUSTERS + j] -= scale,
-            Kind::SMinus(j) => {
-                for i in 0..MAX_THRUSTERS {
-                    v[2 * i] -= scale * self.a[i][(j, 0)];
-                    v[2 * i + 1] -= scale * self.a[i][(j, 1)];
-                }
-                v[2 * MAX_THRUSTERS + j] -= scale;
-            }
-            Kind::Power => {
-                if let Some((w, _)) = &self.power {
-                    for i in 0..MAX_THRUSTERS {
-                        if w[i] != 0.0 {
-                            let g = phi(&force(x, i)).1;
-                            v[2 * i] += scale * w[i] * g.x;
-                            v[2 * i + 1] += scale * w[i] * g.y;
-                        }
-                    }
+        if let Some((w, cap)) = &self.power {
+            for i in 0..self.n {
+                if w[i] != 0.0 {
+                    let (v, g, _) = phi(&x.f[i]);
+                    l.power_value += w[i] * v;
+                    l.power_grad[i] = w[i] * g;
                 }
             }
+            l.power_value -= cap;
         }
+        l
     }
 
-    fn grad(&self, k: Kind, x: &VecN) -> VecN {
-        let mut v = VecN::zeros();
-        self.add_grad(k, x, 1.0, &mut v);
-        v
-    }
-
-    /// Solves from the start `x0` (forces; the slacks are set here). `None`
-    /// if the iteration meets a non-finite number or reaches its cap.
-    pub fn solve(&self, f0: &[Vector2<f64>; MAX_THRUSTERS]) -> Option<QcqpSolution> {
-        let mut kinds = [Kind::Power; MAX_LIN + MAX_THRUSTERS + 7];
-        let m = self.kinds(&mut kinds);
-        let kinds = &kinds[..m];
-        let mut x = VecN::zeros();
-        for i in 0..MAX_THRUSTERS {
-            x[2 * i] = f0[i].x;
-            x[2 * i + 1] = f0[i].y;
+    /// `g_k(x)` for every constraint.
+    fn values(&self, lay: &Layout, x: &Primal, loc: &Local, out: &mut [f64; MAX_CON]) {
+        for (k, h) in self.lin[..self.n_lin].iter().enumerate() {
+            out[k] = h.a.dot(&x.f[h.thruster]) - h.r;
         }
-        let produced = self.produced(&x);
+        for i in 0..self.n {
+            if let Some(t) = self.disc[i] {
+                out[lay.disc[i]] = (x.f[i].norm_squared() - t * t) / (2.0 * t);
+            }
+        }
         for j in 0..3 {
-            x[2 * MAX_THRUSTERS + j] = (self.b[j] - produced[j]).max(0.0) + 1.0;
+            out[lay.sp + 2 * j] = -x.s[j];
+            out[lay.sp + 2 * j + 1] = self.b[j] - loc.produced[j] - x.s[j];
         }
-        let mut w = [0.0; MAX_LIN + MAX_THRUSTERS + 7];
-        let mut lam = [0.0; MAX_LIN + MAX_THRUSTERS + 7];
-        for (k, kind) in kinds.iter().enumerate() {
-            w[k] = (-self.value(*kind, &x, &produced)).max(0.1);
-            lam[k] = match kind {
-                Kind::SPlus(j) | Kind::SMinus(j) => self.c[*j],
-                _ => 1.0,
-            };
+        if let Some(k) = lay.power {
+            out[k] = loc.power_value;
+        }
+    }
+
+    /// `out += Σ_k coef_k ∇g_k(x)`.
+    fn add_jt(&self, lay: &Layout, loc: &Local, coef: &[f64; MAX_CON], out: &mut Primal) {
+        for (k, h) in self.lin[..self.n_lin].iter().enumerate() {
+            out.f[h.thruster] += coef[k] * h.a;
+        }
+        let sm = Vector3::new(coef[lay.sp + 1], coef[lay.sp + 3], coef[lay.sp + 5]);
+        let pw = lay.power.map_or(0.0, |k| coef[k]);
+        for i in 0..self.n {
+            if lay.disc[i] != usize::MAX {
+                out.f[i] += coef[lay.disc[i]] * loc.disc_grad[i];
+            }
+            out.f[i] += pw * loc.power_grad[i] - self.a[i].tr_mul(&sm);
+        }
+        for j in 0..3 {
+            out.s[j] -= coef[lay.sp + 2 * j] + coef[lay.sp + 2 * j + 1];
+        }
+    }
+
+    /// `out_k = ∇g_k(x)ᵀ d` for every constraint.
+    fn jv(&self, lay: &Layout, loc: &Local, d: &Primal, out: &mut [f64; MAX_CON]) {
+        for (k, h) in self.lin[..self.n_lin].iter().enumerate() {
+            out[k] = h.a.dot(&d.f[h.thruster]);
+        }
+        let mut ad = Vector3::zeros();
+        let mut pw = 0.0;
+        for i in 0..self.n {
+            if lay.disc[i] != usize::MAX {
+                out[lay.disc[i]] = loc.disc_grad[i].dot(&d.f[i]);
+            }
+            ad += self.a[i] * d.f[i];
+            pw += loc.power_grad[i].dot(&d.f[i]);
+        }
+        for j in 0..3 {
+            out[lay.sp + 2 * j] = -d.s[j];
+            out[lay.sp + 2 * j + 1] = -ad[j] - d.s[j];
+        }
+        if let Some(k) = lay.power {
+            out[k] = pw;
+        }
+    }
+
+    /// Factorizes the Newton matrix `∇²L + Σ (λ_k/w_k) ∇g_k ∇g_kᵀ` at `x`
+    /// (see the module documentation). `None` if a block is not positive
+    /// definite (a non-finite iterate).
+    fn factor(
+        &self,
+        lay: &Layout,
+        x: &Primal,
+        loc: &Local,
+        w: &[f64; MAX_CON],
+        lam: &[f64; MAX_CON],
+    ) -> Option<Newton> {
+        let mut blocks = [Matrix2::zeros(); MAX_THRUSTERS];
+        for i in 0..self.n {
+            blocks[i] = Matrix2::identity() * self.p[i];
+            if let Some(t) = self.disc[i] {
+                let k = lay.disc[i];
+                let g = loc.disc_grad[i];
+                blocks[i] += Matrix2::identity() * (lam[k] / t) + (g * g.transpose()) * (lam[k] / w[k]);
+            }
+        }
+        for (k, h) in self.lin[..self.n_lin].iter().enumerate() {
+            blocks[h.thruster] += (h.a * h.a.transpose()) * (lam[k] / w[k]);
+        }
+        let mut einv = Vector4::new(1.0, 1.0, 1.0, 1.0);
+        for j in 0..3 {
+            let (kp, km) = (lay.sp + 2 * j, lay.sp + 2 * j + 1);
+            einv[j] = w[kp] / lam[kp] + w[km] / lam[km];
+        }
+        if let (Some(k), Some((pw, _))) = (lay.power, &self.power) {
+            einv[3] = w[k] / lam[k];
+            for i in 0..self.n {
+                if pw[i] != 0.0 {
+                    blocks[i] += phi(&x.f[i]).2 * (lam[k] * pw[i]);
+                }
+            }
+        }
+        let mut cap = Matrix4::from_diagonal(&einv);
+        let mut dinv = [Matrix2::zeros(); MAX_THRUSTERS];
+        let mut v = [Matrix2x4::zeros(); MAX_THRUSTERS];
+        for i in 0..self.n {
+            let b = &blocks[i];
+            let det = b[(0, 0)] * b[(1, 1)] - b[(0, 1)] * b[(1, 0)];
+            if !(det > 0.0 && b[(0, 0)] > 0.0 && det.is_finite()) {
+                return None;
+            }
+            let inv = Matrix2::new(b[(1, 1)], -b[(0, 1)], -b[(1, 0)], b[(0, 0)]) / det;
+            let a = &self.a[i];
+            let g = loc.power_grad[i];
+            let u = Matrix2x4::new(a[(0, 0)], a[(1, 0)], a[(2, 0)], g.x, a[(0, 1)], a[(1, 1)], a[(2, 1)], g.y);
+            let vi = inv * u;
+            cap += u.tr_mul(&vi);
+            dinv[i] = inv;
+            v[i] = vi;
+        }
+        let cap = cap.cholesky()?;
+        Some(Newton { dinv, v, cap })
+    }
+
+    /// Solves the Newton system in its saddle-point form (see the module
+    /// documentation) `D_f Δf + U Δm = r`, `UᵀΔf − Ê Δm = ρ` for the forces
+    /// `Δf` and the multiplier steps `Δm = (Δν, Δλ_P)`, by eliminating `Δf`:
+    /// `(Ê + Uᵀ D_f⁻¹ U) Δm = Uᵀ D_f⁻¹ r − ρ`.
+    fn newton_solve(
+        &self,
+        nt: &Newton,
+        r: &[Vector2<f64>; MAX_THRUSTERS],
+        rho: &Vector4<f64>,
+    ) -> ([Vector2<f64>; MAX_THRUSTERS], Vector4<f64>) {
+        let mut t = -rho;
+        for i in 0..self.n {
+            // U_iᵀ D_i⁻¹ r_i = V_iᵀ r_i (D_i is symmetric).
+            t += nt.v[i].tr_mul(&r[i]);
+        }
+        let dm = nt.cap.solve(&t);
+        let mut df = [Vector2::zeros(); MAX_THRUSTERS];
+        for i in 0..self.n {
+            df[i] = nt.dinv[i] * r[i] - nt.v[i] * dm;
+        }
+        (df, dm)
+    }
+
+    /// Solves from the start `f0` (forces; the slacks are set here). `None`
+    /// if the iteration meets a non-finite number or reaches its cap without
+    /// a point within [`LOOSE`].
+    pub fn solve(&self, f0: &[Vector2<f64>; MAX_THRUSTERS]) -> Option<QcqpSolution> {
+        let lay = self.layout();
+        let m = lay.m;
+        let mut x = Primal::zeros();
+        x.f[..self.n].copy_from_slice(&f0[..self.n]);
+        let loc = self.local(&x);
+        for j in 0..3 {
+            x.s[j] = (self.b[j] - loc.produced[j]).max(0.0) + 1.0;
+        }
+        let loc = self.local(&x);
+        let mut w = [0.0; MAX_CON];
+        let mut lam = [0.0; MAX_CON];
+        let mut g = [0.0; MAX_CON];
+        self.values(&lay, &x, &loc, &mut g);
+        for k in 0..m {
+            w[k] = (-g[k]).max(0.1);
+            lam[k] = 1.0;
+        }
+        for j in 0..3 {
+            lam[lay.sp + 2 * j] = self.c[j];
+            lam[lay.sp + 2 * j + 1] = self.c[j];
         }
         let c_scale = 1.0 + self.c.amax();
         let mut best: Option<(f64, QcqpSolution)> = None;
+        let mut rp = [0.0; MAX_CON];
+        let mut jd = [0.0; MAX_CON];
+        let mut coef = [0.0; MAX_CON];
         for it in 0..MAX_ITER {
-            let produced = self.produced(&x);
-            // Residuals.
-            let mut rd = VecN::zeros();
-            for i in 0..MAX_THRUSTERS {
-                let g = self.p[i] * force(&x, i) + self.a[i].tr_mul(&self.c);
-                rd[2 * i] = g.x;
-                rd[2 * i + 1] = g.y;
+            let loc = self.local(&x);
+            // Residuals: constraints and stationarity of the Lagrangian.
+            self.values(&lay, &x, &loc, &mut g);
+            for k in 0..m {
+                rp[k] = g[k] + w[k];
             }
-            for j in 0..3 {
-                rd[2 * MAX_THRUSTERS + j] = 2.0 * self.c[j];
+            let mut rd = Primal::zeros();
+            for i in 0..self.n {
+                rd.f[i] = self.p[i] * x.f[i] + self.a[i].tr_mul(&self.c);
             }
-            let mut rp = [0.0; MAX_LIN + MAX_THRUSTERS + 7];
-            let mut grads = [VecN::zeros(); 7];
-            let mut dense = [usize::MAX; 7];
-            let mut nd = 0;
-            for (k, kind) in kinds.iter().enumerate() {
-                rp[k] = self.value(*kind, &x, &produced) + w[k];
-                self.add_grad(*kind, &x, lam[k], &mut rd);
-                if matches!(kind, Kind::SMinus(_) | Kind::Power) {
-                    grads[nd] = self.grad(*kind, &x);
-                    dense[nd] = k;
-                    nd += 1;
-                }
-            }
+            rd.s = self.c * 2.0;
+            self.add_jt(&lay, &loc, &lam, &mut rd);
+            let rd_max = rd.f[..self.n].iter().fold(rd.s.amax(), |a, v| a.max(v.amax()));
             let mu = (0..m).map(|k| w[k] * lam[k]).sum::<f64>() / m as f64;
             let rp_max = rp[..m].iter().fold(0.0, |a: f64, r| a.max(r.abs()));
-            if !(mu.is_finite() && rp_max.is_finite() && rd.amax().is_finite()) {
+            if !(mu.is_finite() && rp_max.is_finite() && rd_max.is_finite()) {
                 return None;
             }
             let finish = |it: u32| {
-                let nu = Vector3::from_fn(|j, _| {
-                    let k = kinds.iter().position(|q| matches!(q, Kind::SMinus(i) if *i == j)).unwrap_or(0);
-                    self.c[j] - lam[k]
-                });
+                let nu = Vector3::from_fn(|j, _| self.c[j] - lam[lay.sp + 2 * j + 1]);
                 let mut f = [Vector2::zeros(); MAX_THRUSTERS];
-                for (i, fi) in f.iter_mut().enumerate() {
-                    *fi = force(&x, i);
-                }
+                f[..self.n].copy_from_slice(&x.f[..self.n]);
                 QcqpSolution { f, nu, iterations: it }
             };
-            if mu < TOL * c_scale && rp_max < TOL && rd.amax() < TOL * c_scale {
+            if mu < TOL * c_scale && rp_max < TOL && rd_max < TOL * c_scale {
                 return Some(finish(it));
             }
             // The best iterate so far by its worst scaled residual: returned
             // should the iteration stall with its complementarity at rounding
             // level (the Newton matrix then carries λ/w ratios near 1e20 and the
             // stationarity residual stops falling).
-            let merit = rp_max.max(mu / c_scale).max(rd.amax() / c_scale);
+            let merit = rp_max.max(mu / c_scale).max(rd_max / c_scale);
             if best.as_ref().is_none_or(|b: &(f64, QcqpSolution)| merit < b.0) {
                 best = Some((merit, finish(it)));
             }
-            // Newton matrix.
-            let mut h = MatN::zeros();
-            for i in 0..MAX_THRUSTERS {
-                h[(2 * i, 2 * i)] = self.p[i];
-                h[(2 * i + 1, 2 * i + 1)] = self.p[i];
-            }
-            let mut dense_pos = 0;
-            for (k, kind) in kinds.iter().enumerate() {
-                let d = lam[k] / w[k];
-                match kind {
-                    Kind::Lin(l) => {
-                        let hp = &self.lin[*l];
-                        let t = 2 * hp.thruster;
-                        let aat = hp.a * hp.a.transpose() * d;
-                        add_block(&mut h, t, &aat);
-                    }
-                    Kind::Disc(i) => {
-                        let t = self.disc[*i].unwrap_or(1.0);
-                        let fi = force(&x, *i) / t;
-                        let blk = Matrix2::identity() * (lam[k] / t) + (fi * fi.transpose()) * d;
-                        add_block(&mut h, 2 * i, &blk);
-                    }
-                    Kind::SPlus(j) => h[(2 * MAX_THRUSTERS + j, 2 * MAX_THRUSTERS + j)] += d,
-                    Kind::SMinus(_) | Kind::Power => {
-                        let g = &grads[dense_pos];
-                        dense_pos += 1;
-                        h += (g * g.transpose()) * d;
-                        if let (Kind::Power, Some((pw, _))) = (kind, &self.power) {
-                            for (i, &wi) in pw.iter().enumerate() {
-                                if wi != 0.0 {
-                                    let hess = phi(&force(&x, i)).2 * (lam[k] * wi);
-                                    add_block(&mut h, 2 * i, &hess);
-                                }
-                            }
-                        }
+            let Some(nt) = self.factor(&lay, &x, &loc, &w, &lam) else { break };
+            // One Newton direction for complementarity residuals rc:
+            // H dx = −r_d − Σ_k ∇g_k (λ_k r_p,k − rc_k)/w_k,
+            // dw = −r_p − ∇gᵀdx, dλ = (−rc − λ dw)/w.
+            let mut direction = |rc: &[f64; MAX_CON], dw: &mut [f64; MAX_CON], dl: &mut [f64; MAX_CON]| {
+                // The constraints on one thruster are eliminated through
+                // β_k = (λ_k r_p,k − rc_k)/w_k; the demand rows and the power
+                // keep their multiplier steps as unknowns, with right-hand
+                // sides free of 1/w (module documentation).
+                let mut rhs = Primal::zeros();
+                for i in 0..self.n {
+                    rhs.f[i] = -rd.f[i];
+                }
+                for k in 0..m {
+                    coef[k] = -(lam[k] * rp[k] - rc[k]) / w[k];
+                }
+                let mut rho = Vector4::zeros();
+                for j in 0..3 {
+                    let (kp, km) = (lay.sp + 2 * j, lay.sp + 2 * j + 1);
+                    coef[kp] = 0.0;
+                    coef[km] = 0.0;
+                    rho[j] = rp[km] - rp[kp] - rc[km] / lam[km] + rc[kp] / lam[kp];
+                }
+                if let Some(k) = lay.power {
+                    coef[k] = 0.0;
+                    rho[3] = -rp[k] + rc[k] / lam[k];
+                }
+                self.add_jt(&lay, &loc, &coef, &mut rhs);
+                let (df, dm) = self.newton_solve(&nt, &rhs.f, &rho);
+                let mut dx = Primal { f: df, s: Vector3::zeros() };
+                let mut ay = Vector3::zeros();
+                for i in 0..self.n {
+                    ay += self.a[i] * dx.f[i];
+                }
+                // Δs⁺ from the more active of the pair (its Δw from
+                // complementarity), the other's Δw from its linearization.
+                for j in 0..3 {
+                    let (kp, km) = (lay.sp + 2 * j, lay.sp + 2 * j + 1);
+                    dl[kp] = dm[j];
+                    dl[km] = -dm[j];
+                    if lam[kp] * w[km] >= lam[km] * w[kp] {
+                        dw[kp] = (-rc[kp] - w[kp] * dl[kp]) / lam[kp];
+                        dx.s[j] = dw[kp] + rp[kp];
+                        dw[km] = -rp[km] + ay[j] + dx.s[j];
+                    } else {
+                        dw[km] = (-rc[km] - w[km] * dl[km]) / lam[km];
+                        dx.s[j] = dw[km] + rp[km] - ay[j];
+                        dw[kp] = -rp[kp] + dx.s[j];
                     }
                 }
-            }
-            let Some(chol) = h.cholesky() else { break };
-            let grad_of = |k: usize, kind: Kind, v: &VecN| -> f64 {
-                match dense.iter().position(|&d| d == k) {
-                    Some(p) => grads[p].dot(v),
-                    None => self.grad(kind, &x).dot(v),
-                }
-            };
-            // One Newton direction for complementarity residuals rc.
-            let direction = |rc: &[f64]| -> Option<(
-                VecN,
-                [f64; MAX_LIN + MAX_THRUSTERS + 7],
-                [f64; MAX_LIN + MAX_THRUSTERS + 7],
-            )> {
-                let mut rhs = -rd;
-                for (k, kind) in kinds.iter().enumerate() {
-                    let s = -(lam[k] * rp[k] - rc[k]) / w[k];
-                    match dense.iter().position(|&d| d == k) {
-                        Some(p) => rhs += grads[p] * s,
-                        None => self.add_grad(*kind, &x, s, &mut rhs),
-                    }
-                }
-                let dx = chol.solve(&rhs);
-                let mut dw = [0.0; MAX_LIN + MAX_THRUSTERS + 7];
-                let mut dl = [0.0; MAX_LIN + MAX_THRUSTERS + 7];
-                for (k, kind) in kinds.iter().enumerate() {
-                    dw[k] = -rp[k] - grad_of(k, *kind, &dx);
+                self.jv(&lay, &loc, &dx, &mut jd);
+                for k in 0..lay.sp {
+                    dw[k] = -rp[k] - jd[k];
                     dl[k] = (-rc[k] - lam[k] * dw[k]) / w[k];
                 }
-                dx.iter().all(|v| v.is_finite()).then_some((dx, dw, dl))
+                if let Some(k) = lay.power {
+                    dl[k] = dm[3];
+                    dw[k] = if lam[k] >= w[k] { (-rc[k] - w[k] * dl[k]) / lam[k] } else { -rp[k] - jd[k] };
+                }
+                let finite = dx.f[..self.n].iter().all(|v| v.x.is_finite() && v.y.is_finite())
+                    && dx.s.iter().all(|v| v.is_finite());
+                finite.then_some(dx)
             };
-            let max_step = |dw: &[f64], dl: &[f64]| -> f64 {
+            let max_step = |dw: &[f64; MAX_CON], dl: &[f64; MAX_CON]| -> f64 {
                 let mut a: f64 = 1.0 / STEP_FRACTION;
                 for k in 0..m {
                     if dw[k] < 0.0 {
@@ -354,37 +489,32 @@ impl Qcqp {
                 }
                 a
             };
-            let mut rc = [0.0; MAX_LIN + MAX_THRUSTERS + 7];
+            let mut rc = [0.0; MAX_CON];
             for k in 0..m {
                 rc[k] = w[k] * lam[k];
             }
-            let Some((_, dw_a, dl_a)) = direction(&rc[..m]) else { break };
-            let a_aff = max_step(&dw_a[..m], &dl_a[..m]).min(1.0);
+            let (mut dw_a, mut dl_a) = ([0.0; MAX_CON], [0.0; MAX_CON]);
+            if direction(&rc, &mut dw_a, &mut dl_a).is_none() {
+                break;
+            }
+            let a_aff = max_step(&dw_a, &dl_a).min(1.0);
             let mu_aff = (0..m).map(|k| (w[k] + a_aff * dw_a[k]) * (lam[k] + a_aff * dl_a[k])).sum::<f64>() / m as f64;
             let sigma = (mu_aff / mu).clamp(0.0, 1.0).powi(3);
             for k in 0..m {
                 rc[k] = w[k] * lam[k] + dw_a[k] * dl_a[k] - sigma * mu;
             }
-            let Some((dx, dw, dl)) = direction(&rc[..m]) else { break };
-            let alpha = (STEP_FRACTION * max_step(&dw[..m], &dl[..m])).min(1.0);
-            x += dx * alpha;
+            let (mut dw, mut dl) = ([0.0; MAX_CON], [0.0; MAX_CON]);
+            let Some(dx) = direction(&rc, &mut dw, &mut dl) else { break };
+            let alpha = (STEP_FRACTION * max_step(&dw, &dl)).min(1.0);
+            for i in 0..self.n {
+                x.f[i] += dx.f[i] * alpha;
+            }
+            x.s += dx.s * alpha;
             for k in 0..m {
                 w[k] += alpha * dw[k];
                 lam[k] += alpha * dl[k];
             }
         }
         best.filter(|b| b.0 <= LOOSE).map(|b| b.1)
-    }
-}
-
-fn force(x: &VecN, i: usize) -> Vector2<f64> {
-    Vector2::new(x[2 * i], x[2 * i + 1])
-}
-
-fn add_block(h: &mut MatN, at: usize, b: &Matrix2<f64>) {
-    for r in 0..2 {
-        for c in 0..2 {
-            h[(at + r, at + c)] += b[(r, c)];
-        }
     }
 }

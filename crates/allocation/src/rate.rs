@@ -489,6 +489,7 @@ impl RateAware {
         let thrusters = self.layout.thrusters();
         let b = tau3.component_div(&self.tau_scale);
         let mut q = Qcqp {
+            n: len,
             a: self.a,
             p: self.p,
             c: Vector3::repeat(SLACK_PENALTY),
