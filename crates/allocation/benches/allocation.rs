@@ -1,5 +1,7 @@
 //! Allocation benchmarks: the pseudo-inverse (goal < 50 ns), the constrained
-//! solve (`alloc_constrained`, goal ≤ 50 µs) and the rate-aware solve with
+//! solve (`alloc_constrained`, goal ≤ 50 µs: a feasible and a saturating
+//! demand alternately), the constrained solve of slack demands, which takes
+//! the closed-form fast path (`alloc_constrained_slack`), and the rate-aware solve with
 //! forbidden sectors and a power limit (`alloc_rate_aware`, goal ≤ 20 µs
 //! median). The latest medians are in `docs/performance.md`.
 #![allow(clippy::unwrap_used, missing_docs)]
@@ -24,6 +26,17 @@ fn benches(c: &mut Criterion) {
         b.iter(|| {
             k ^= 1;
             con.solve(black_box(&demands[k])).unwrap()
+        })
+    });
+
+    // Two slack demands alternately: met with every thruster inside its
+    // limit, so the closed-form optimum is returned without iterating.
+    let slack = [Vector3::new(-3.0e5, 1.2e5, 2.0e7), Vector3::new(2.0e5, -1.0e5, -1.0e7)];
+    let mut k = 0;
+    c.bench_function("alloc_constrained_slack", |b| {
+        b.iter(|| {
+            k ^= 1;
+            con.solve(black_box(&slack[k])).unwrap()
         })
     });
 

@@ -32,13 +32,20 @@ fn main() {
             }
             ra.set_power_limit(&[PowerModel::exam2018(); 4], 15e6).unwrap();
             ra.set_state(&[(1.0, 0.0); 4]).unwrap();
-            let mut stalled = 0;
+            let (mut stalled, mut total, mut most) = (0, 0, 0);
             for k in 0..n {
                 let s = ra.solve(black_box(&demands[k % 2])).unwrap();
                 iters[k % 2] = s.iterations;
                 stalled += usize::from(!s.converged);
+                total += s.iterations;
+                most = most.max(s.iterations);
             }
-            println!("{n} rate-aware solves ({stalled} stalled); last iterations {} and {}", iters[0], iters[1]);
+            println!(
+                "{n} rate-aware solves ({stalled} stalled); iterations mean {:.1}, most {most}, last {} and {}",
+                f64::from(total) / n.max(1) as f64,
+                iters[0],
+                iters[1]
+            );
         }
         "slack" => {
             let mut con = Constrained::new(&layout, &[1.0; 4]).unwrap();

@@ -46,7 +46,12 @@ pub struct ConstrainedSolution {
     pub slack: Vector3<f64>,
     /// Per thruster (original numbering): true when it runs at its thrust limit.
     pub at_limit: [bool; MAX_THRUSTERS],
-    /// Interior-point iterations used by the solver `method` names.
+    /// Interior-point iterations used by the solver `method` names; 0 when
+    /// the demand was slack (met with every thruster inside its limit) and
+    /// the specialised method returned the closed-form optimum
+    /// (`Ipm::slack_optimum`: the weighted least-norm forces of
+    /// eq. (55)–(56), which are then the exact KKT point, limit multipliers
+    /// zero).
     pub iterations: u32,
     /// Which solver produced this solution.
     pub method: SolveMethod,
@@ -212,7 +217,11 @@ impl Constrained {
     /// forces unchanged (its slack has the same sign for every feasible force,
     /// so its cost differs by a constant), and the unmet part is reported in
     /// [`ConstrainedSolution::slack`]. The solution carries its certified
-    /// duality gap. Errors: a non-finite demand, or (never seen over the
+    /// duality gap. A slack demand (the unconstrained weighted least-norm
+    /// forces of eq. (55)–(56) inside every limit by a relative margin of
+    /// 1e-5, the demand met) skips the iteration: those forces are then the
+    /// exact optimum (every KKT condition holds with zero limit multipliers),
+    /// returned with `iterations == 0` after a 3 × 3 product per thruster. Errors: a non-finite demand, or (never seen over the
     /// tests' 10⁵ random demands) [`AllocationError::NotConverged`].
     pub fn solve(&mut self, tau3: &Vector3<f64>) -> Result<ConstrainedSolution, AllocationError> {
         check_demand(tau3)?;
@@ -378,4 +387,84 @@ fn build(
         #[cfg(feature = "conic-reference")]
         conic,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng, rngs::StdRng};
+
+    /// The iteration alone, for comparison with the fast path.
+    fn solve_iterative(con: &Constrained, tau3: &Vector3<f64>) -> ConstrainedSolution {
+        let p = &con.problem;
+        let b = Vector3::new(tau3[0] / p.tau_scale[0], tau3[1] / p.tau_scale[1], tau3[2] / p.tau_scale[2]);
+        let sol = p.fast.solve_iterative(&b).unwrap();
+        let mut force = [Vector2::zeros(); MAX_THRUSTERS];
+        for (i, t) in con.layout.thrusters().iter().enumerate() {
+            force[i] = sol.f[i] * t.max_thrust();
+        }
+        con.finish(tau3, &force, sol.iterations, SolveMethod::Specialized, &sol.cert)
+    }
+
+    /// On random slack demands, with every failure pattern that leaves three
+    /// directions, the fast path is taken (zero iterations, no limit active,
+    /// zero limit multipliers, a gap at rounding level) and its forces,
+    /// demand multipliers and cost agree with the interior-point iteration's
+    /// to within the iteration's certified tolerance. Control: a saturating
+    /// demand does not take it, and there the closed-form forces exceed a
+    /// limit.
+    #[test]
+    fn the_slack_fast_path_is_the_iterations_optimum() {
+        let layout = ThrusterLayout::exam2018();
+        let mut rng = StdRng::seed_from_u64(2);
+        let mut taken = 0;
+        let mut total = 0;
+        for pattern in [0u32, 1, 2, 4, 8] {
+            let mut con = Constrained::new(&layout, &[1.0, 2.0, 1.0, 0.5]).unwrap();
+            for i in 0..4 {
+                if pattern & (1 << i) != 0 {
+                    con.fail(i).unwrap();
+                }
+            }
+            for _ in 0..400 {
+                let tau =
+                    Vector3::new(rng.random_range(-8e5..8e5), rng.random_range(-8e5..8e5), rng.random_range(-3e7..3e7));
+                let fast = con.solve(&tau).unwrap();
+                let slow = solve_iterative(&con, &tau);
+                total += 1;
+                if fast.iterations > 0 {
+                    assert_eq!(fast, slow, "not slack: the same iteration");
+                    continue;
+                }
+                taken += 1;
+                assert!(slow.iterations > 0);
+                assert!(fast.at_limit.iter().all(|&a| !a) && fast.dual_limits.iter().all(|&l| l == 0.0));
+                // Within the iteration's own stopping tolerance (rounding of
+                // the slack term, whose penalty is 1e4).
+                assert!(fast.duality_gap <= 1e-11 + 1e-12 * fast.cost, "gap {}", fast.duality_gap);
+                assert!(fast.slack.norm() <= 1e-9 * (1.0 + tau.norm()), "slack {}", fast.slack);
+                // Σ w |ΔF/F_ref|² ≤ 2 gap bounds the distance to the optimum.
+                let tol = (2.0 * (slow.duality_gap + fast.duality_gap) / 0.5).sqrt() * 800e3 + 1e-6;
+                for (x, y) in fast.commands.forces().iter().zip(slow.commands.forces()) {
+                    assert!((x - y).norm() <= tol, "{x} vs {y} (tol {tol}) for {tau}");
+                }
+                assert!((fast.cost - slow.cost).abs() <= slow.duality_gap + 1e-9);
+                let dn = (fast.dual_demand - slow.dual_demand).component_mul(&con.demand_scale());
+                assert!(dn.amax() <= 1e-4, "demand multipliers {} vs {}", fast.dual_demand, slow.dual_demand);
+            }
+        }
+        assert!(taken > total / 2, "fast path taken {taken} of {total}");
+        // Control: beyond reach the closed form exceeds a limit, the fast path is not taken.
+        let mut con = Constrained::new(&layout, &[1.0; 4]).unwrap();
+        let tau = Vector3::new(2.5e6, 1.5e6, 6.0e7);
+        let p = &con.problem;
+        let b = Vector3::new(tau[0] / p.tau_scale[0], tau[1] / p.tau_scale[1], tau[2] / p.tau_scale[2]);
+        assert!(p.fast.slack_optimum(&b).is_none());
+        let s = con.solve(&tau).unwrap();
+        assert!(s.iterations > 0 && !s.active_limits().is_empty());
+        let pinv = crate::PseudoInverse::unweighted(&layout).unwrap();
+        let ls = pinv.allocate(&tau).unwrap();
+        let over = ls.forces().iter().zip(layout.thrusters()).any(|(f, t)| f.norm() > t.max_thrust());
+        assert!(over, "the unconstrained forces would exceed a limit");
+    }
 }

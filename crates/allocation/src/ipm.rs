@@ -30,7 +30,7 @@
 
 use crate::MAX_THRUSTERS;
 use keel_math::validate::all_finite;
-use nalgebra::{Cholesky, Const, Matrix2, Matrix3, Matrix3x2, Vector2, Vector3};
+use nalgebra::{Cholesky, Const, Matrix2, Matrix2x3, Matrix3, Matrix3x2, Vector2, Vector3};
 
 /// Iteration cap; most demands converge in 8–15.
 const MAX_ITER: u32 = 60;
@@ -64,6 +64,15 @@ const ACCEPT_REL: f64 = 1e-6;
 /// A solution that meets the residual tolerances is returned once its
 /// certified gap is below `CONVERGED_REL · (1 + |P|)`.
 const CONVERGED_REL: f64 = 1e-9;
+/// The slack fast path ([`Ipm::slack_optimum`]) is taken only when every
+/// force of the unconstrained optimum is within `1 − SLACK_MARGIN` of its
+/// limit (so none is reported at its limit) and every demand multiplier is
+/// within `1 − SLACK_MARGIN` of its penalty.
+pub(crate) const SLACK_MARGIN: f64 = 1e-5;
+/// The fast path needs `Σ A_i A_iᵀ/p_i` well conditioned: smallest over
+/// largest eigenvalue above this (a failure that leaves fewer than three
+/// independent directions goes to the iteration, which handles it).
+const SLACK_RCOND: f64 = 1e-12;
 /// In the second pass of the dual Newton rescue, a multiplier within this
 /// fraction of its bound whose gradient points outward is held (the ε-active
 /// set of Bertsekas' projected Newton method); the first pass uses 1e-12.
@@ -90,6 +99,10 @@ pub(crate) struct Ipm {
     /// Per demand component, one more than the largest `|(Σ A_i f_i)_j|` over
     /// `|f_i| ≤ 1`: a demand beyond it is clipped to it (see [`Ipm::solve`]).
     reach: Vector3<f64>,
+    /// The unconstrained optimum as a linear map of the demand, when
+    /// `M = Σ A_i A_iᵀ/p_i` is well conditioned: `M⁻¹` and, per thruster,
+    /// `K_i = A_iᵀ M⁻¹ / p_i` (see [`Ipm::slack_optimum`]).
+    slack_map: Option<(Matrix3<f64>, [Matrix2x3<f64>; MAX_THRUSTERS])>,
 }
 
 /// The specialised solver's result in scaled units.
@@ -169,7 +182,39 @@ impl Ipm {
                 reach[j] += bl.a[(j, 0)].hypot(bl.a[(j, 1)]);
             }
         }
-        Self { blocks, c, reach }
+        Self { blocks, c, reach, slack_map: slack_map(&blocks) }
+    }
+
+    /// The optimum when no thrust limit binds and the demand is met, in
+    /// closed form: minimizing `½ Σ p_i |f_i|²` subject to `Σ A_i f_i = b`
+    /// gives `ν = −M⁻¹ b` and `f_i = −A_iᵀ ν / p_i = K_i b`, the weighted
+    /// least-norm solution of eq. (55)–(56). If every `|f_i| < 1` and every
+    /// `|ν_j| < c_j` (each with [`SLACK_MARGIN`]), this point with the limit
+    /// multipliers `λ_i = 0` and zero slack satisfies every KKT condition of
+    /// the convex problem, so it is the unique optimum itself (Boyd &
+    /// Vandenberghe, *Convex Optimization*, §5.5.3), not an approximation.
+    /// `None` when a limit or the slack would bind (or `M` is ill
+    /// conditioned): the iteration is needed. The certificate is computed as
+    /// for any answer; its gap is rounding.
+    pub fn slack_optimum(&self, b: &Vector3<f64>) -> Option<IpmSolution> {
+        let (minv, k) = self.slack_map.as_ref()?;
+        let nu = -(minv * b);
+        let inside = (0..3).all(|j| nu[j].abs() < (1.0 - SLACK_MARGIN) * self.c[j]);
+        if !inside {
+            return None;
+        }
+        let mut f = [Vector2::zeros(); MAX_THRUSTERS];
+        for (i, bl) in self.blocks.iter().enumerate() {
+            if bl.on {
+                f[i] = k[i] * b;
+                // Also false for a non-finite force.
+                if !(f[i].norm_squared() < (1.0 - SLACK_MARGIN) * (1.0 - SLACK_MARGIN)) {
+                    return None;
+                }
+            }
+        }
+        let cert = self.certify(&f, &nu, b);
+        Some(IpmSolution { f, iterations: 0, cert })
     }
 
     /// The demand as the iteration sees it: each component clipped to
@@ -239,10 +284,16 @@ impl Ipm {
         out
     }
 
-    /// Solves for the scaled demand `b`. `None` if the iteration does not
-    /// converge within its cap or meets a non-finite number (the caller then
-    /// falls back to the general conic solver).
+    /// Solves for the scaled demand `b`: the closed-form
+    /// [`slack_optimum`](Self::slack_optimum) when it holds, the iteration
+    /// otherwise. `None` if the iteration does not converge to an accepted
+    /// certified gap within its cap.
     pub fn solve(&self, b_given: &Vector3<f64>) -> Option<IpmSolution> {
+        self.slack_optimum(b_given).or_else(|| self.solve_iterative(b_given))
+    }
+
+    /// [`solve`](Self::solve) by the interior-point iteration alone.
+    pub fn solve_iterative(&self, b_given: &Vector3<f64>) -> Option<IpmSolution> {
         let b = &self.clip(b_given);
         let mu0 = self.c.max();
         let mut best: Option<IpmSolution> = None;
@@ -590,4 +641,25 @@ impl Ipm {
         let nu = x.nu + alpha * d.nu;
         total + (self.c + nu).dot(&(x.sp + alpha * d.sp)) + (self.c - nu).dot(&(x.sm + alpha * d.sm))
     }
+}
+
+/// `M⁻¹` and `K_i = A_iᵀ M⁻¹ / p_i` for `M = Σ_on A_i A_iᵀ / p_i`, if `M` is
+/// well conditioned (see [`Ipm::slack_optimum`]).
+fn slack_map(blocks: &[Block; MAX_THRUSTERS]) -> Option<(Matrix3<f64>, [Matrix2x3<f64>; MAX_THRUSTERS])> {
+    let mut m = Matrix3::zeros();
+    for bl in blocks.iter().filter(|bl| bl.on) {
+        m += bl.a * bl.a.transpose() / bl.p;
+    }
+    let eig = m.symmetric_eigenvalues();
+    if !(eig.min() > SLACK_RCOND * eig.max()) {
+        return None;
+    }
+    let minv = m.cholesky()?.inverse();
+    let mut k = [Matrix2x3::zeros(); MAX_THRUSTERS];
+    for (ki, bl) in k.iter_mut().zip(blocks) {
+        if bl.on {
+            *ki = bl.a.transpose() * minv / bl.p;
+        }
+    }
+    Some((minv, k))
 }

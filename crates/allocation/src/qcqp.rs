@@ -59,6 +59,14 @@ const TOL: f64 = 1e-10;
 /// stalls at rounding level (a feasible point, stationary to 1e-5 of the
 /// slack penalty).
 const LOOSE: f64 = 1e-5;
+/// Margins of the slack fast path ([`Qcqp::slack_optimum`]): a disc holds
+/// when `|f_i| < (1 − SLACK_MARGIN) t_i`, a multiplier when
+/// `|ν_j| < (1 − SLACK_MARGIN) c_j`, a half-plane when
+/// `a_kᵀ f_i − r_k < −LIN_MARGIN` (per unit of `F_max`, 1e-9 F_max) and the
+/// power when it is `LIN_MARGIN` below its cap.
+const SLACK_MARGIN: f64 = crate::ipm::SLACK_MARGIN;
+/// See [`SLACK_MARGIN`].
+const LIN_MARGIN: f64 = 1e-9;
 
 /// `aᵀ f_i ≤ r`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -348,10 +356,61 @@ impl Qcqp {
         (df, dm)
     }
 
-    /// Solves from the start `f0` (forces; the slacks are set here). `None`
-    /// if the iteration meets a non-finite number or reaches its cap without
-    /// a point within [`LOOSE`].
+    /// The optimum when no constraint binds, in closed form: the weighted
+    /// least-norm forces meeting the demand, `ν = −M⁻¹ b`,
+    /// `f_i = −A_iᵀ ν / p_i`, `M = Σ A_i A_iᵀ / p_i` (one 3 × 3 Cholesky). If
+    /// they lie strictly inside every half-plane, disc and the power limit,
+    /// and `|ν_j| < c_j` (with the margins above), every KKT condition holds
+    /// with zero multipliers on those constraints and zero slack, so this is
+    /// the unique optimum (Boyd & Vandenberghe, *Convex Optimization*,
+    /// §5.5.3). `None` otherwise.
+    pub fn slack_optimum(&self) -> Option<QcqpSolution> {
+        let mut m = nalgebra::Matrix3::zeros();
+        for i in 0..self.n {
+            m += self.a[i] * self.a[i].transpose() / self.p[i];
+        }
+        let nu = -m.cholesky()?.solve(&self.b);
+        if !(0..3).all(|j| nu[j].abs() < (1.0 - SLACK_MARGIN) * self.c[j]) {
+            return None;
+        }
+        let mut f = [Vector2::zeros(); MAX_THRUSTERS];
+        let mut produced = Vector3::zeros();
+        for i in 0..self.n {
+            f[i] = -self.a[i].tr_mul(&nu) / self.p[i];
+            produced += self.a[i] * f[i];
+            if let Some(t) = self.disc[i] {
+                // Also false for a non-finite force.
+                if !(f[i].norm() < (1.0 - SLACK_MARGIN) * t) {
+                    return None;
+                }
+            }
+        }
+        // M must not be so ill conditioned that the demand is not met.
+        if !((produced - self.b).amax() <= 1e-12 * (1.0 + self.b.amax())) {
+            return None;
+        }
+        if !self.lin[..self.n_lin].iter().all(|h| h.a.dot(&f[h.thruster]) - h.r < -LIN_MARGIN) {
+            return None;
+        }
+        if let Some((w, cap)) = &self.power {
+            let total: f64 = (0..self.n).filter(|&i| w[i] != 0.0).map(|i| w[i] * phi(&f[i]).0).sum();
+            if !(total < cap - LIN_MARGIN) {
+                return None;
+            }
+        }
+        Some(QcqpSolution { f, nu, iterations: 0 })
+    }
+
+    /// Solves: the closed-form [`slack_optimum`](Self::slack_optimum) when it
+    /// holds, otherwise the interior-point iteration from the start `f0`
+    /// (forces; the slacks are set here). `None` if the iteration meets a
+    /// non-finite number or reaches its cap without a point within [`LOOSE`].
     pub fn solve(&self, f0: &[Vector2<f64>; MAX_THRUSTERS]) -> Option<QcqpSolution> {
+        self.slack_optimum().or_else(|| self.solve_iterative(f0))
+    }
+
+    /// [`solve`](Self::solve) by the iteration alone.
+    pub fn solve_iterative(&self, f0: &[Vector2<f64>; MAX_THRUSTERS]) -> Option<QcqpSolution> {
         let lay = self.layout();
         let m = lay.m;
         let mut x = Primal::zeros();

@@ -222,6 +222,9 @@ pub struct RateAware {
     p: [f64; MAX_THRUSTERS],
     tau_scale: Vector3<f64>,
     reach: Vector3<f64>,
+    /// Tests only: skip the slack fast path, to compare it with the iteration.
+    #[cfg(test)]
+    iterative_only: bool,
 }
 
 impl RateAware {
@@ -245,6 +248,8 @@ impl RateAware {
             p: [1.0; MAX_THRUSTERS],
             tau_scale: Vector3::repeat(1.0),
             reach: Vector3::repeat(1.0),
+            #[cfg(test)]
+            iterative_only: false,
         };
         s.rescale();
         Ok(s)
@@ -580,7 +585,11 @@ impl RateAware {
         // starting point is strictly inside every rate, sector and power
         // constraint, so it is commanded, the rest of the demand is reported
         // unmet in `slack`, and `converged` says so.
-        let (sol, converged) = match q.solve(&start) {
+        #[cfg(test)]
+        let raw = if self.iterative_only { q.solve_iterative(&start) } else { q.solve(&start) };
+        #[cfg(not(test))]
+        let raw = q.solve(&start);
+        let (sol, converged) = match raw {
             Some(sol) => (sol, true),
             None => (QcqpSolution { f: start, nu: Vector3::zeros(), iterations: 0 }, false),
         };
@@ -677,5 +686,62 @@ impl RateAware {
             (false, true) => false,
         };
         if go_plus { plus.min(r.turn.1) } else { -(minus.min(r.turn.0)) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng, rngs::StdRng};
+
+    /// The slack fast path returns the optimum the iteration converges to:
+    /// from random states near the rate-free optimum of random moderate
+    /// demands (so every rate, sector and power constraint is slack), the
+    /// fast path is taken (zero iterations) and its forces agree with the
+    /// iteration's to 1e-6 of F_max. Control: a demand far from where the
+    /// thrusters point (the rates bind) does not take it, and there the
+    /// closed-form forces would violate a constraint.
+    #[test]
+    fn the_slack_fast_path_is_the_iterations_optimum() {
+        let layout = ThrusterLayout::exam2018();
+        let mut rng = StdRng::seed_from_u64(6);
+        let mut con = Constrained::new(&layout, &[1.0; 4]).unwrap();
+        let mut taken = 0;
+        for _ in 0..200 {
+            let tau =
+                Vector3::new(rng.random_range(-6e5..6e5), rng.random_range(-6e5..6e5), rng.random_range(-2e7..2e7));
+            let opt = con.solve(&tau).unwrap();
+            let mut fast = RateAware::new(&layout, &[1.0; 4], 0.1).unwrap();
+            fast.set_power_limit(&[PowerModel::exam2018(); 4], 15e6).unwrap();
+            // Start near the optimum, inside the reachable set.
+            let state: Vec<(f64, f64)> = opt
+                .commands
+                .as_slice()
+                .iter()
+                .map(|&(n, a)| ((n + rng.random_range(-0.01..0.01)).clamp(0.0, 2.0), a + rng.random_range(-0.01..0.01)))
+                .collect();
+            fast.set_state(&state).unwrap();
+            let mut slow = RateAware::new(&layout, &[1.0; 4], 0.1).unwrap();
+            slow.set_power_limit(&[PowerModel::exam2018(); 4], 15e6).unwrap();
+            slow.set_state(&state).unwrap();
+            slow.iterative_only = true;
+            let a = fast.solve(&tau).unwrap();
+            let b = slow.solve(&tau).unwrap();
+            assert!(b.converged && b.iterations > 0);
+            if a.iterations == 0 {
+                taken += 1;
+                for (x, y) in a.commands.forces().iter().zip(b.commands.forces()) {
+                    assert!((x - y).norm() <= 1e-6 * 800e3, "{x} vs {y} for {tau}");
+                }
+                assert!(a.slack.norm() <= 1e-6 * (1.0 + tau.norm()), "slack {}", a.slack);
+            }
+        }
+        assert!(taken > 150, "fast path taken {taken} of 200 times");
+        // Control: thrusters at rest pointing ahead, a demand astern.
+        let mut ra = RateAware::new(&layout, &[1.0; 4], 0.1).unwrap();
+        ra.set_state(&[(1.0, 0.0); 4]).unwrap();
+        let s = ra.solve(&Vector3::new(-2e6, 0.0, 0.0)).unwrap();
+        assert!(s.iterations > 0, "a rate-bound demand took the fast path");
+        assert!(s.slack.x < -1e5, "the rates bind: slack {}", s.slack);
     }
 }
