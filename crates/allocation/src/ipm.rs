@@ -208,7 +208,8 @@ impl Ipm {
             if bl.on {
                 f[i] = k[i] * b;
                 // Also false for a non-finite force.
-                if !(f[i].norm_squared() < (1.0 - SLACK_MARGIN) * (1.0 - SLACK_MARGIN)) {
+                let inside = f[i].norm_squared() < (1.0 - SLACK_MARGIN) * (1.0 - SLACK_MARGIN);
+                if !inside {
                     return None;
                 }
             }
@@ -651,7 +652,8 @@ fn slack_map(blocks: &[Block; MAX_THRUSTERS]) -> Option<(Matrix3<f64>, [Matrix2x
         m += bl.a * bl.a.transpose() / bl.p;
     }
     let eig = m.symmetric_eigenvalues();
-    if !(eig.min() > SLACK_RCOND * eig.max()) {
+    let conditioned = eig.min() > SLACK_RCOND * eig.max();
+    if !conditioned {
         return None;
     }
     let minv = m.cholesky()?.inverse();

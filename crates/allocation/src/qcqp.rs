@@ -380,13 +380,15 @@ impl Qcqp {
             produced += self.a[i] * f[i];
             if let Some(t) = self.disc[i] {
                 // Also false for a non-finite force.
-                if !(f[i].norm() < (1.0 - SLACK_MARGIN) * t) {
+                let inside = f[i].norm() < (1.0 - SLACK_MARGIN) * t;
+                if !inside {
                     return None;
                 }
             }
         }
         // M must not be so ill conditioned that the demand is not met.
-        if !((produced - self.b).amax() <= 1e-12 * (1.0 + self.b.amax())) {
+        let met = (produced - self.b).amax() <= 1e-12 * (1.0 + self.b.amax());
+        if !met {
             return None;
         }
         if !self.lin[..self.n_lin].iter().all(|h| h.a.dot(&f[h.thruster]) - h.r < -LIN_MARGIN) {
@@ -394,7 +396,8 @@ impl Qcqp {
         }
         if let Some((w, cap)) = &self.power {
             let total: f64 = (0..self.n).filter(|&i| w[i] != 0.0).map(|i| w[i] * phi(&f[i]).0).sum();
-            if !(total < cap - LIN_MARGIN) {
+            let below = total < cap - LIN_MARGIN;
+            if !below {
                 return None;
             }
         }
