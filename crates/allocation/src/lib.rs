@@ -47,8 +47,16 @@
 //! - [`RateAware`]: per sample, only what each thruster can reach from its
 //!   current `(n_i, α_i)` within its turning and revolution rates, outside its
 //!   [`ForbiddenSector`]s and within the available power ([`PowerModel`]),
-//!   as a convex inner approximation solved by a small dense interior-point
-//!   method; at low thrust the azimuths steer toward the rate-free optimum.
+//!   as a convex inner approximation solved by a small interior-point
+//!   method whose Newton steps are block-wise (a 2 × 2 system per thruster
+//!   and one 4 × 4 for the demand and the power); at low thrust the azimuths
+//!   steer toward the rate-free optimum.
+//!
+//! Both constrained allocators first try the closed form: when the weighted
+//! least-norm forces of eq. (55)–(56) meet the demand strictly inside every
+//! constraint, they are the exact optimum (every KKT condition holds with
+//! zero multipliers) and are returned with zero iterations, so a DP loop in
+//! moderate weather rarely iterates.
 //!
 //! What it deliberately does not do: thruster dynamics (see
 //! `keel_models::thruster::ThrusterActuator`), thrust losses, or allocation of roll and pitch moments (they are reported through

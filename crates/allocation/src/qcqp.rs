@@ -404,6 +404,96 @@ impl Qcqp {
         Some(QcqpSolution { f, nu, iterations: 0 })
     }
 
+    /// The multiplier steps of the near-active constraints on each thruster
+    /// (`λ_k ≥ w_k`, at most two per thruster) from the thruster's
+    /// linearized stationarity `r_d,i + ∇²L_i Δf_i + U_i Δm + Σ_k ∇g_k Δλ_k = 0`
+    /// (a least-squares fit on one gradient, a 2 × 2 solve on two), and their
+    /// `Δw` from complementarity: `Δλ = (−rc − λΔw)/w` divides the rounding
+    /// of `Δw` by a vanishing `w`, which stalled the stationarity residual
+    /// near 1e-4 on saturating demands.
+    #[allow(clippy::too_many_arguments)]
+    fn refine_active(
+        &self,
+        lay: &Layout,
+        loc: &Local,
+        x: &Primal,
+        rd: &Primal,
+        dx: &Primal,
+        dm: &Vector4<f64>,
+        lam: &[f64; MAX_CON],
+        w: &[f64; MAX_CON],
+        rc: &[f64; MAX_CON],
+        dw: &mut [f64; MAX_CON],
+        dl: &mut [f64; MAX_CON],
+    ) {
+        let mut r = [Vector2::zeros(); MAX_THRUSTERS];
+        let mut act = [[usize::MAX; 2]; MAX_THRUSTERS];
+        let mut grads = [[Vector2::zeros(); 2]; MAX_THRUSTERS];
+        let mut na = [0usize; MAX_THRUSTERS];
+        let lam_p = lay.power.map_or(0.0, |k| lam[k]);
+        let mut note = |i: usize, k: usize, g: Vector2<f64>, r: &mut [Vector2<f64>; MAX_THRUSTERS]| {
+            if lam[k] >= w[k] {
+                if na[i] < 2 {
+                    act[i][na[i]] = k;
+                    grads[i][na[i]] = g;
+                }
+                na[i] += 1;
+            } else {
+                r[i] += g * dl[k];
+            }
+        };
+        for i in 0..self.n {
+            let mut h = Matrix2::identity() * self.p[i];
+            if let Some(t) = self.disc[i] {
+                h += Matrix2::identity() * (lam[lay.disc[i]] / t);
+            }
+            if let Some((pw, _)) = &self.power
+                && pw[i] != 0.0
+            {
+                h += phi(&x.f[i]).2 * (lam_p * pw[i]);
+            }
+            r[i] = rd.f[i]
+                + h * dx.f[i]
+                + self.a[i].tr_mul(&dm.fixed_rows::<3>(0).into_owned())
+                + loc.power_grad[i] * dm[3];
+            if lay.disc[i] != usize::MAX {
+                note(i, lay.disc[i], loc.disc_grad[i], &mut r);
+            }
+        }
+        for (k, hp) in self.lin[..self.n_lin].iter().enumerate() {
+            note(hp.thruster, k, hp.a, &mut r);
+        }
+        for i in 0..self.n {
+            let solved = match na[i] {
+                1 => {
+                    let g = grads[i][0];
+                    let n2 = g.norm_squared();
+                    (n2 > 0.0).then(|| [-g.dot(&r[i]) / n2, 0.0])
+                }
+                2 => {
+                    let m = Matrix2::from_columns(&[grads[i][0], grads[i][1]]);
+                    let det = m.determinant();
+                    let scale = grads[i][0].norm_squared() * grads[i][1].norm_squared();
+                    if det * det > 1e-8 * scale {
+                        m.try_inverse().map(|inv| {
+                            let v = -(inv * r[i]);
+                            [v.x, v.y]
+                        })
+                    } else {
+                        None
+                    }
+                }
+                _ => None,
+            };
+            if let Some(v) = solved {
+                for (q, &k) in act[i][..na[i]].iter().enumerate() {
+                    dl[k] = v[q];
+                    dw[k] = (-rc[k] - w[k] * dl[k]) / lam[k];
+                }
+            }
+        }
+    }
+
     /// Solves: the closed-form [`slack_optimum`](Self::slack_optimum) when it
     /// holds, otherwise the interior-point iteration from the start `f0`
     /// (forces; the slacks are set here). `None` if the iteration meets a
@@ -535,6 +625,7 @@ impl Qcqp {
                     dl[k] = dm[3];
                     dw[k] = if lam[k] >= w[k] { (-rc[k] - w[k] * dl[k]) / lam[k] } else { -rp[k] - jd[k] };
                 }
+                self.refine_active(&lay, &loc, &x, &rd, &dx, &dm, &lam, &w, rc, dw, dl);
                 let finite = dx.f[..self.n].iter().all(|v| v.x.is_finite() && v.y.is_finite())
                     && dx.s.iter().all(|v| v.is_finite());
                 finite.then_some(dx)
