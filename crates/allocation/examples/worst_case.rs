@@ -44,6 +44,7 @@ fn main() {
     let mut times = Vec::new();
     let (mut worst, mut worst_t) = (Vector3::zeros(), 0.0);
     let mut max_iter = 0;
+    let mut closed_form = 0;
     for pattern in 0u32..15 {
         let mut con = Constrained::new(&layout, &[1.0; 4]).unwrap();
         for i in 0..4 {
@@ -57,6 +58,7 @@ fn main() {
             let s = con.solve(&tau).unwrap();
             let dt = t0.elapsed().as_secs_f64();
             max_iter = max_iter.max(s.iterations);
+            closed_form += usize::from(s.iterations == 0);
             if dt > worst_t {
                 (worst, worst_t) = (tau, dt);
             }
@@ -64,13 +66,14 @@ fn main() {
         }
     }
     report("constrained", times, worst);
-    println!("  most iterations {max_iter}");
+    println!("  most iterations {max_iter}; {closed_form} slack demands answered in closed form");
 
     let mut ra = RateAware::new(&layout, &[1.0; 4], 0.1).unwrap();
     ra.set_power_limit(&[PowerModel::exam2018(); 4], 15e6).unwrap();
     let mut times = Vec::new();
     let (mut worst, mut worst_t) = (Vector3::zeros(), 0.0);
     let mut tau = Vector3::zeros();
+    let (mut max_iter, mut closed_form, mut stalled) = (0, 0, 0);
     for _ in 0..10_000 {
         // A random walk of the demand with occasional jumps.
         if rng.random_range(0.0..1.0) < 0.02 {
@@ -83,12 +86,16 @@ fn main() {
             ));
         }
         let t0 = Instant::now();
-        ra.solve(&tau).unwrap();
+        let s = ra.solve(&tau).unwrap();
         let dt = t0.elapsed().as_secs_f64();
+        max_iter = max_iter.max(s.iterations);
+        closed_form += usize::from(s.iterations == 0 && s.converged);
+        stalled += usize::from(!s.converged);
         if dt > worst_t {
             (worst, worst_t) = (tau, dt);
         }
         times.push(dt);
     }
     report("rate-aware", times, worst);
+    println!("  most iterations {max_iter}; {closed_form} in closed form; {stalled} stalled");
 }
