@@ -404,6 +404,90 @@ impl Qcqp {
         Some(QcqpSolution { f, nu, iterations: 0 })
     }
 
+    /// One Newton direction of the perturbed KKT system for the
+    /// complementarity right-hand sides `rc`:
+    /// `H Δx = −r_d − Σ_k ∇g_k (λ_k r_p,k − rc_k)/w_k`, `Δw = −r_p − ∇gᵀΔx`,
+    /// `Δλ = (−rc − λ Δw)/w`, solved block-wise (module documentation);
+    /// `Δw` and `Δλ` are written into `dw`, `dl`. `None` if not finite.
+    #[allow(clippy::too_many_arguments)]
+    fn direction(
+        &self,
+        lay: &Layout,
+        loc: &Local,
+        x: &Primal,
+        nt: &Newton,
+        rd: &Primal,
+        rp: &[f64; MAX_CON],
+        w: &[f64; MAX_CON],
+        lam: &[f64; MAX_CON],
+        rc: &[f64; MAX_CON],
+        dw: &mut [f64; MAX_CON],
+        dl: &mut [f64; MAX_CON],
+    ) -> Option<Primal> {
+        let m = lay.m;
+        let mut coef = [0.0; MAX_CON];
+        let mut jd = [0.0; MAX_CON];
+        // The constraints on one thruster are eliminated through
+        // β_k = (λ_k r_p,k − rc_k)/w_k; the demand rows and the power
+        // keep their multiplier steps as unknowns, with right-hand
+        // sides free of 1/w (module documentation).
+        let mut rhs = Primal::zeros();
+        for i in 0..self.n {
+            rhs.f[i] = -rd.f[i];
+        }
+        for k in 0..m {
+            coef[k] = -(lam[k] * rp[k] - rc[k]) / w[k];
+        }
+        let mut rho = Vector4::zeros();
+        for j in 0..3 {
+            let (kp, km) = (lay.sp + 2 * j, lay.sp + 2 * j + 1);
+            coef[kp] = 0.0;
+            coef[km] = 0.0;
+            // With Δλ⁻ = −Δν and Δλ⁺ = Δν + r_d,s from the s⁺ row.
+            rho[j] = rp[km] - rp[kp] - rc[km] / lam[km] + rc[kp] / lam[kp] + w[kp] * rd.s[j] / lam[kp];
+        }
+        if let Some(k) = lay.power {
+            coef[k] = 0.0;
+            rho[3] = -rp[k] + rc[k] / lam[k];
+        }
+        self.add_jt(lay, loc, &coef, &mut rhs);
+        let (df, dm) = self.newton_solve(nt, &rhs.f, &rho);
+        let mut dx = Primal { f: df, s: Vector3::zeros() };
+        let mut ay = Vector3::zeros();
+        for i in 0..self.n {
+            ay += self.a[i] * dx.f[i];
+        }
+        // Δs⁺ from the more active of the pair (its Δw from
+        // complementarity), the other's Δw from its linearization.
+        for j in 0..3 {
+            let (kp, km) = (lay.sp + 2 * j, lay.sp + 2 * j + 1);
+            dl[kp] = dm[j] + rd.s[j];
+            dl[km] = -dm[j];
+            if lam[kp] * w[km] >= lam[km] * w[kp] {
+                dw[kp] = (-rc[kp] - w[kp] * dl[kp]) / lam[kp];
+                dx.s[j] = dw[kp] + rp[kp];
+                dw[km] = -rp[km] + ay[j] + dx.s[j];
+            } else {
+                dw[km] = (-rc[km] - w[km] * dl[km]) / lam[km];
+                dx.s[j] = dw[km] + rp[km] - ay[j];
+                dw[kp] = -rp[kp] + dx.s[j];
+            }
+        }
+        self.jv(lay, loc, &dx, &mut jd);
+        for k in 0..lay.sp {
+            dw[k] = -rp[k] - jd[k];
+            dl[k] = (-rc[k] - lam[k] * dw[k]) / w[k];
+        }
+        if let Some(k) = lay.power {
+            dl[k] = dm[3];
+            dw[k] = if lam[k] >= w[k] { (-rc[k] - w[k] * dl[k]) / lam[k] } else { -rp[k] - jd[k] };
+        }
+        self.refine_active(lay, loc, x, rd, &dx, &dm, lam, w, rc, dw, dl);
+        let finite =
+            dx.f[..self.n].iter().all(|v| v.x.is_finite() && v.y.is_finite()) && dx.s.iter().all(|v| v.is_finite());
+        finite.then_some(dx)
+    }
+
     /// The multiplier steps of the near-active constraints on each thruster
     /// (`λ_k ≥ w_k`, at most two per thruster) from the thruster's
     /// linearized stationarity `r_d,i + ∇²L_i Δf_i + U_i Δm + Σ_k ∇g_k Δλ_k = 0`
@@ -528,8 +612,6 @@ impl Qcqp {
         let c_scale = 1.0 + self.c.amax();
         let mut best: Option<(f64, QcqpSolution)> = None;
         let mut rp = [0.0; MAX_CON];
-        let mut jd = [0.0; MAX_CON];
-        let mut coef = [0.0; MAX_CON];
         for it in 0..MAX_ITER {
             let loc = self.local(&x);
             // Residuals: constraints and stationarity of the Lagrangian.
@@ -567,68 +649,8 @@ impl Qcqp {
                 best = Some((merit, finish(it)));
             }
             let Some(nt) = self.factor(&lay, &x, &loc, &w, &lam) else { break };
-            // One Newton direction for complementarity residuals rc:
-            // H dx = −r_d − Σ_k ∇g_k (λ_k r_p,k − rc_k)/w_k,
-            // dw = −r_p − ∇gᵀdx, dλ = (−rc − λ dw)/w.
-            let mut direction = |rc: &[f64; MAX_CON], dw: &mut [f64; MAX_CON], dl: &mut [f64; MAX_CON]| {
-                // The constraints on one thruster are eliminated through
-                // β_k = (λ_k r_p,k − rc_k)/w_k; the demand rows and the power
-                // keep their multiplier steps as unknowns, with right-hand
-                // sides free of 1/w (module documentation).
-                let mut rhs = Primal::zeros();
-                for i in 0..self.n {
-                    rhs.f[i] = -rd.f[i];
-                }
-                for k in 0..m {
-                    coef[k] = -(lam[k] * rp[k] - rc[k]) / w[k];
-                }
-                let mut rho = Vector4::zeros();
-                for j in 0..3 {
-                    let (kp, km) = (lay.sp + 2 * j, lay.sp + 2 * j + 1);
-                    coef[kp] = 0.0;
-                    coef[km] = 0.0;
-                    rho[j] = rp[km] - rp[kp] - rc[km] / lam[km] + rc[kp] / lam[kp];
-                }
-                if let Some(k) = lay.power {
-                    coef[k] = 0.0;
-                    rho[3] = -rp[k] + rc[k] / lam[k];
-                }
-                self.add_jt(&lay, &loc, &coef, &mut rhs);
-                let (df, dm) = self.newton_solve(&nt, &rhs.f, &rho);
-                let mut dx = Primal { f: df, s: Vector3::zeros() };
-                let mut ay = Vector3::zeros();
-                for i in 0..self.n {
-                    ay += self.a[i] * dx.f[i];
-                }
-                // Δs⁺ from the more active of the pair (its Δw from
-                // complementarity), the other's Δw from its linearization.
-                for j in 0..3 {
-                    let (kp, km) = (lay.sp + 2 * j, lay.sp + 2 * j + 1);
-                    dl[kp] = dm[j];
-                    dl[km] = -dm[j];
-                    if lam[kp] * w[km] >= lam[km] * w[kp] {
-                        dw[kp] = (-rc[kp] - w[kp] * dl[kp]) / lam[kp];
-                        dx.s[j] = dw[kp] + rp[kp];
-                        dw[km] = -rp[km] + ay[j] + dx.s[j];
-                    } else {
-                        dw[km] = (-rc[km] - w[km] * dl[km]) / lam[km];
-                        dx.s[j] = dw[km] + rp[km] - ay[j];
-                        dw[kp] = -rp[kp] + dx.s[j];
-                    }
-                }
-                self.jv(&lay, &loc, &dx, &mut jd);
-                for k in 0..lay.sp {
-                    dw[k] = -rp[k] - jd[k];
-                    dl[k] = (-rc[k] - lam[k] * dw[k]) / w[k];
-                }
-                if let Some(k) = lay.power {
-                    dl[k] = dm[3];
-                    dw[k] = if lam[k] >= w[k] { (-rc[k] - w[k] * dl[k]) / lam[k] } else { -rp[k] - jd[k] };
-                }
-                self.refine_active(&lay, &loc, &x, &rd, &dx, &dm, &lam, &w, rc, dw, dl);
-                let finite = dx.f[..self.n].iter().all(|v| v.x.is_finite() && v.y.is_finite())
-                    && dx.s.iter().all(|v| v.is_finite());
-                finite.then_some(dx)
+            let direction = |rc: &[f64; MAX_CON], dw: &mut [f64; MAX_CON], dl: &mut [f64; MAX_CON]| {
+                self.direction(&lay, &loc, &x, &nt, &rd, &rp, &w, &lam, rc, dw, dl)
             };
             let max_step = |dw: &[f64; MAX_CON], dl: &[f64; MAX_CON]| -> f64 {
                 let mut a: f64 = 1.0 / STEP_FRACTION;
@@ -669,5 +691,176 @@ impl Qcqp {
             }
         }
         best.filter(|b| b.0 <= LOOSE).map(|b| b.1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{DMatrix, DVector};
+    use rand::{RngExt, SeedableRng, rngs::StdRng};
+
+    /// A random problem on four thrusters: two half-planes and a disc each,
+    /// and a power limit.
+    fn problem(rng: &mut StdRng) -> Qcqp {
+        let mut q = Qcqp {
+            n: 4,
+            a: [Matrix3x2::zeros(); MAX_THRUSTERS],
+            p: [1.0; MAX_THRUSTERS],
+            c: Vector3::repeat(1e4),
+            b: Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)),
+            lin: [HalfPlane { thruster: 0, a: Vector2::zeros(), r: 0.0 }; MAX_LIN],
+            n_lin: 0,
+            disc: [None; MAX_THRUSTERS],
+            power: None,
+        };
+        let mut pw = [0.0; MAX_THRUSTERS];
+        for i in 0..4 {
+            q.a[i] = Matrix3x2::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            q.p[i] = rng.random_range(0.5..2.0);
+            q.disc[i] = Some(rng.random_range(0.3..1.0));
+            pw[i] = rng.random_range(0.1..1.0);
+            for _ in 0..2 {
+                let ang: f64 = rng.random_range(-3.0..3.0);
+                q.lin[q.n_lin] = HalfPlane { thruster: i, a: Vector2::new(ang.cos(), ang.sin()), r: 0.1 };
+                q.n_lin += 1;
+            }
+        }
+        q.power = Some((pw, 1.5));
+        q
+    }
+
+    /// `∇g_k` in the unknowns `(f_1, …, f_4, s⁺)`, from the constraint
+    /// definitions.
+    fn gradient(q: &Qcqp, lay: &Layout, x: &Primal, k: usize) -> DVector<f64> {
+        let mut g = DVector::zeros(11);
+        if k < q.n_lin {
+            let h = &q.lin[k];
+            g[2 * h.thruster] = h.a.x;
+            g[2 * h.thruster + 1] = h.a.y;
+        } else if k < lay.sp {
+            let i = (0..4).find(|&i| lay.disc[i] == k).unwrap();
+            let t = q.disc[i].unwrap();
+            g[2 * i] = x.f[i].x / t;
+            g[2 * i + 1] = x.f[i].y / t;
+        } else if k < lay.sp + 6 {
+            let j = (k - lay.sp) / 2;
+            g[8 + j] = -1.0;
+            if (k - lay.sp) % 2 == 1 {
+                for i in 0..4 {
+                    g[2 * i] = -q.a[i][(j, 0)];
+                    g[2 * i + 1] = -q.a[i][(j, 1)];
+                }
+            }
+        } else {
+            let (pw, _) = q.power.unwrap();
+            for i in 0..4 {
+                let d = phi(&x.f[i]).1 * pw[i];
+                g[2 * i] = d.x;
+                g[2 * i + 1] = d.y;
+            }
+        }
+        g
+    }
+
+    /// The block-wise Newton direction (2 × 2 per thruster, 4 × 4
+    /// capacitance, the near-active multipliers refined) equals the direction
+    /// from the dense Newton matrix `∇²L + Σ (λ/w) ∇g ∇gᵀ` assembled from the
+    /// constraint definitions and solved by LU, at random points with
+    /// multipliers and slacks over six decades. Control: the dense direction
+    /// without the power's rank-one term differs, so the comparison can fail.
+    #[test]
+    fn the_block_newton_step_is_the_dense_one() {
+        let mut rng = StdRng::seed_from_u64(11);
+        let mut control_fails = 0;
+        for case in 0..200 {
+            let q = problem(&mut rng);
+            let lay = q.layout();
+            let m = lay.m;
+            let mut x = Primal::zeros();
+            for i in 0..4 {
+                x.f[i] = Vector2::new(rng.random_range(-0.5..0.5), rng.random_range(-0.5..0.5));
+            }
+            x.s = Vector3::from_fn(|_, _| rng.random_range(0.0..1.0));
+            let mut w = [0.0; MAX_CON];
+            let mut lam = [0.0; MAX_CON];
+            let mut rc = [0.0; MAX_CON];
+            for k in 0..m {
+                w[k] = 10f64.powf(rng.random_range(-3.0..1.0));
+                lam[k] = 10f64.powf(rng.random_range(-3.0..3.0));
+                rc[k] = w[k] * lam[k] * rng.random_range(0.0..1.0);
+            }
+            let loc = q.local(&x);
+            let mut g = [0.0; MAX_CON];
+            q.values(&lay, &x, &loc, &mut g);
+            let mut rp = [0.0; MAX_CON];
+            for k in 0..m {
+                rp[k] = g[k] + w[k];
+            }
+            let mut rd = Primal::zeros();
+            for i in 0..4 {
+                rd.f[i] = q.p[i] * x.f[i] + q.a[i].tr_mul(&q.c);
+            }
+            rd.s = q.c * 2.0;
+            q.add_jt(&lay, &loc, &lam, &mut rd);
+            let nt = q.factor(&lay, &x, &loc, &w, &lam).unwrap();
+            let (mut dw, mut dl) = ([0.0; MAX_CON], [0.0; MAX_CON]);
+            let dx = q.direction(&lay, &loc, &x, &nt, &rd, &rp, &w, &lam, &rc, &mut dw, &mut dl).unwrap();
+
+            // Dense reference.
+            let dense = |with_power: bool| {
+                let mut h = DMatrix::zeros(11, 11);
+                let (pw, _) = q.power.unwrap();
+                for i in 0..4 {
+                    let t = q.disc[i].unwrap();
+                    let mut blk = Matrix2::identity() * (q.p[i] + lam[lay.disc[i]] / t);
+                    if with_power {
+                        blk += phi(&x.f[i]).2 * (lam[lay.power.unwrap()] * pw[i]);
+                    }
+                    for r in 0..2 {
+                        for c in 0..2 {
+                            h[(2 * i + r, 2 * i + c)] += blk[(r, c)];
+                        }
+                    }
+                }
+                let mut rhs = DVector::zeros(11);
+                for i in 0..4 {
+                    rhs[2 * i] = -rd.f[i].x;
+                    rhs[2 * i + 1] = -rd.f[i].y;
+                }
+                for j in 0..3 {
+                    rhs[8 + j] = -rd.s[j];
+                }
+                for k in 0..m {
+                    let gk = gradient(&q, &lay, &x, k);
+                    if with_power || Some(k) != lay.power {
+                        h += &gk * gk.transpose() * (lam[k] / w[k]);
+                    }
+                    rhs -= &gk * ((lam[k] * rp[k] - rc[k]) / w[k]);
+                }
+                let d = h.lu().solve(&rhs).unwrap();
+                let dl_ref: Vec<f64> = (0..m)
+                    .map(|k| {
+                        let dwk = -rp[k] - gradient(&q, &lay, &x, k).dot(&d);
+                        (-rc[k] - lam[k] * dwk) / w[k]
+                    })
+                    .collect();
+                (d, dl_ref)
+            };
+            let (d, dl_ref) = dense(true);
+            let mine = DVector::from_fn(11, |r, _| if r < 8 { dx.f[r / 2][r % 2] } else { dx.s[r - 8] });
+            let err = (&mine - &d).amax() / (1.0 + d.amax());
+            assert!(err < 1e-7, "case {case}: direction differs by {err:e}\n{mine}\n{d}");
+            for k in 0..m {
+                let e = (dl[k] - dl_ref[k]).abs() / (1.0 + dl_ref[k].abs() + lam[k]);
+                assert!(e < 1e-6, "case {case}: multiplier {k} step {} vs {}", dl[k], dl_ref[k]);
+            }
+            let (d_np, _) = dense(false);
+            if (&mine - &d_np).amax() / (1.0 + d.amax()) > 1e-4 {
+                control_fails += 1;
+            }
+        }
+        // Where the power multiplier is tiny its term barely matters.
+        assert!(control_fails > 100, "the power term mattered in {control_fails} of 200 cases");
     }
 }
