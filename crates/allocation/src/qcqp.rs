@@ -443,8 +443,9 @@ impl Qcqp {
             let (kp, km) = (lay.sp + 2 * j, lay.sp + 2 * j + 1);
             coef[kp] = 0.0;
             coef[km] = 0.0;
-            // With Δλ⁻ = −Δν and Δλ⁺ = Δν + r_d,s from the s⁺ row.
-            rho[j] = rp[km] - rp[kp] - rc[km] / lam[km] + rc[kp] / lam[kp] + w[kp] * rd.s[j] / lam[kp];
+            // Δλ⁺ = Δν, Δλ⁻ = −Δν: the iteration keeps λ⁺ + λ⁻ = 2c (its s⁺
+            // row), exactly from the start and to rounding after.
+            rho[j] = rp[km] - rp[kp] - rc[km] / lam[km] + rc[kp] / lam[kp];
         }
         if let Some(k) = lay.power {
             coef[k] = 0.0;
@@ -461,7 +462,7 @@ impl Qcqp {
         // complementarity), the other's Δw from its linearization.
         for j in 0..3 {
             let (kp, km) = (lay.sp + 2 * j, lay.sp + 2 * j + 1);
-            dl[kp] = dm[j] + rd.s[j];
+            dl[kp] = dm[j];
             dl[km] = -dm[j];
             if lam[kp] * w[km] >= lam[km] * w[kp] {
                 dw[kp] = (-rc[kp] - w[kp] * dl[kp]) / lam[kp];
@@ -767,7 +768,8 @@ mod tests {
     /// capacitance, the near-active multipliers refined) equals the direction
     /// from the dense Newton matrix `∇²L + Σ (λ/w) ∇g ∇gᵀ` assembled from the
     /// constraint definitions and solved by LU, at random points with
-    /// multipliers and slacks over six decades. Control: the dense direction
+    /// multipliers and slacks over six decades (and `λ⁺ + λ⁻ = 2c`, which the
+    /// iteration keeps). Control: the dense direction
     /// without the power's rank-one term differs, so the comparison can fail.
     #[test]
     fn the_block_newton_step_is_the_dense_one() {
@@ -788,6 +790,14 @@ mod tests {
             for k in 0..m {
                 w[k] = 10f64.powf(rng.random_range(-3.0..1.0));
                 lam[k] = 10f64.powf(rng.random_range(-3.0..3.0));
+            }
+            // The iteration keeps λ⁺_j + λ⁻_j = 2c_j (stationarity in s⁺).
+            for j in 0..3 {
+                let share = rng.random_range(1e-6..1.0);
+                lam[lay.sp + 2 * j] = 2.0 * q.c[j] * share;
+                lam[lay.sp + 2 * j + 1] = 2.0 * q.c[j] * (1.0 - share);
+            }
+            for k in 0..m {
                 rc[k] = w[k] * lam[k] * rng.random_range(0.0..1.0);
             }
             let loc = q.local(&x);
