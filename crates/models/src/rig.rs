@@ -424,11 +424,13 @@ impl Rig {
         tau: &Vector6<f64>,
         current_n: &Vector3<f64>,
     ) -> Result<(Vector6<f64>, Vector6<f64>), ModelError> {
-        // One policy for huge angles (keel-math's MAX_ANGLE): refused, not wrapped.
-        if eta[3].abs() > MAX_ANGLE || eta[5].abs() > MAX_ANGLE {
-            check_angle("eta", Entry::Index(4), eta[3])?;
-            check_angle("eta", Entry::Index(6), eta[5])?;
-        }
+        // One policy for huge angles (keel-math's MAX_ANGLE): refused, not
+        // wrapped. The refusals (this, gimbal lock, non-finite values) are
+        // tested by one branch at the end and named out of line, so the hot
+        // path carries no error construction (an inlined one made the
+        // compiler write the result in byte-sized pieces, which the caller
+        // then read back through failed store forwarding).
+        let huge_angle = eta[3].abs() > MAX_ANGLE || eta[5].abs() > MAX_ANGLE;
         let r = rzyx(eta[3], eta[4], eta[5]);
         // Θ̇ = T(Θ) ω, with T's trigonometry read off R's last row
         // (−sin θ, cos θ sin φ, cos θ cos φ) instead of evaluated again: the
@@ -437,9 +439,7 @@ impl Rig {
         let (sth, cth_sphi, cth_cphi) = (-r[(2, 0)], r[(2, 1)], r[(2, 2)]);
         // Both terms are at most 1 in magnitude: no overflow for hypot to avoid.
         let cth = (cth_sphi * cth_sphi + cth_cphi * cth_cphi).sqrt();
-        if cth.is_nan() || cth < GIMBAL_MARGIN.sin() {
-            tzyx(eta[3], eta[4])?;
-        }
+        let near_gimbal = cth.is_nan() || cth < GIMBAL_MARGIN.sin();
         let v = nu.fixed_rows::<3>(0);
         let w = Vector3::new(nu[3], nu[4], nu[5]);
         let lin = r * v;
@@ -460,22 +460,12 @@ impl Rig {
         nu_dot[2] += vc_dot[2];
 
         // A NaN or ±∞ entry makes the sum non-finite; a sum that merely
-        // overflows goes through the exact checks below, which then pass.
-        if (eta_dot.sum() + nu_dot.sum()).is_finite() {
-            Ok((eta_dot, nu_dot))
-        } else {
-            ensure_finite_slice(eta.as_slice(), "eta")?;
-            ensure_finite_slice(nu.as_slice(), "nu")?;
-            ensure_finite_slice(tau.as_slice(), "tau")?;
-            ensure_finite_slice(current_n.as_slice(), "current_n")?;
-            // Finite but huge inputs (|nu| near f64::MAX) overflow the result.
-            for (what, v) in [("nu_dot", &nu_dot), ("eta_dot", &eta_dot)] {
-                if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-                    return Err(InvalidInput::new(what, Entry::Index(i + 1), v[i], Reason::Overflow).into());
-                }
-            }
-            Ok((eta_dot, nu_dot))
+        // overflows goes through the exact checks, which then pass.
+        let non_finite = !(eta_dot.sum() + nu_dot.sum()).is_finite();
+        if huge_angle || near_gimbal || non_finite {
+            derivative_refusal(eta, nu, tau, current_n, (&eta_dot, &nu_dot), huge_angle, near_gimbal, non_finite)?;
         }
+        Ok((eta_dot, nu_dot))
     }
 
     /// [`Rig::derivative`] on the stacked 12-state `x = [η; ν]`, returning
@@ -591,6 +581,46 @@ fn mode_max_step(method: Method, re: f64, im: f64) -> f64 {
         if grows(mid) { hi = mid } else { lo = mid }
     }
     lo / size
+}
+
+/// The refusals of [`Rig::derivative`], in the order they are documented
+/// there: a roll or yaw beyond `MAX_ANGLE`, then gimbal lock (keel-math's
+/// `tzyx`), then the first non-finite input, then an overflowed result.
+/// `Ok` when the flags were raised but every exact check passes (a sum that
+/// merely overflowed). Out of line and cold: the hot path only tests the flags.
+#[cold]
+#[inline(never)]
+#[allow(clippy::too_many_arguments, reason = "the derivative's inputs, its result and its three flags")]
+fn derivative_refusal(
+    eta: &Vector6<f64>,
+    nu: &Vector6<f64>,
+    tau: &Vector6<f64>,
+    current_n: &Vector3<f64>,
+    (eta_dot, nu_dot): (&Vector6<f64>, &Vector6<f64>),
+    huge_angle: bool,
+    near_gimbal: bool,
+    non_finite: bool,
+) -> Result<(), ModelError> {
+    if huge_angle {
+        check_angle("eta", Entry::Index(4), eta[3])?;
+        check_angle("eta", Entry::Index(6), eta[5])?;
+    }
+    if near_gimbal {
+        tzyx(eta[3], eta[4])?;
+    }
+    if non_finite {
+        ensure_finite_slice(eta.as_slice(), "eta")?;
+        ensure_finite_slice(nu.as_slice(), "nu")?;
+        ensure_finite_slice(tau.as_slice(), "tau")?;
+        ensure_finite_slice(current_n.as_slice(), "current_n")?;
+        // Finite but huge inputs (|nu| near f64::MAX) overflow the result.
+        for (what, v) in [("nu_dot", nu_dot), ("eta_dot", eta_dot)] {
+            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                return Err(InvalidInput::new(what, Entry::Index(i + 1), v[i], Reason::Overflow).into());
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A split derivative `(η, ν) ↦ (η̇, ν̇)` applied to the stacked 12-state
@@ -827,6 +857,53 @@ mod tests {
         let c = Vector3::new(0.0, f64::INFINITY, 0.0);
         let e = r.derivative(&z, &z, &z, &c).unwrap_err();
         assert_eq!(e.to_string(), "current_n(2) = inf is not finite");
+    }
+
+    /// The refusals come in the documented order whatever else is wrong:
+    /// a huge roll or yaw before gimbal lock before a non-finite input, and
+    /// an overflowed result only when every input is finite. The control:
+    /// the same states with the offending entry made good are accepted.
+    #[test]
+    fn derivative_refusals_keep_their_order() {
+        let r = full();
+        let z = Vector6::zeros();
+        let c0 = Vector3::zeros();
+        let named = |e: ModelError| e.invalid().map(|i| (i.input, i.entry, i.reason));
+        let huge = 1e300;
+        let mut nu_nan = z;
+        nu_nan[0] = f64::NAN;
+        let mut eta = z;
+        eta[5] = huge;
+        eta[4] = std::f64::consts::FRAC_PI_2;
+        let out_of_range = Reason::OutOfRange { min: -keel_math::angle::MAX_ANGLE, max: keel_math::angle::MAX_ANGLE };
+        // Huge yaw, gimbal lock and a NaN velocity: the yaw is named.
+        let e = r.derivative(&eta, &nu_nan, &z, &c0).unwrap_err();
+        assert_eq!(named(e), Some(("eta", Entry::Index(6), out_of_range)));
+        // Huge roll before yaw.
+        eta[3] = -huge;
+        let e = r.derivative(&eta, &nu_nan, &z, &c0).unwrap_err();
+        assert_eq!(named(e), Some(("eta", Entry::Index(4), out_of_range)));
+        // Gimbal lock before the NaN velocity.
+        eta[3] = 0.1;
+        eta[5] = 0.2;
+        assert!(matches!(r.derivative(&eta, &nu_nan, &z, &c0), Err(ModelError::Math(_))));
+        // A NaN roll makes R's last row NaN: keel-math's `tzyx` refuses it,
+        // naming its roll `phi`, before the NaN velocity.
+        let mut eta_nan = z;
+        eta_nan[3] = f64::NAN;
+        let e = r.derivative(&eta_nan, &nu_nan, &z, &c0).unwrap_err();
+        assert_eq!(named(e).map(|(i, k, _)| (i, k)), Some(("phi", Entry::Whole)));
+        // Finite but huge velocities overflow the result, which is named.
+        let nu_huge = Vector6::repeat(f64::MAX);
+        let e = r.derivative(&z, &nu_huge, &z, &c0).unwrap_err();
+        let (input, _, reason) = named(e).unwrap();
+        assert!(matches!(input, "nu_dot" | "eta_dot") && reason == Reason::Overflow, "{input} {reason:?}");
+        // Controls: the offending entries made good are accepted.
+        eta[4] = 0.1;
+        assert!(r.derivative(&eta, &z, &z, &c0).is_ok());
+        eta[5] = keel_math::angle::MAX_ANGLE;
+        assert!(r.derivative(&eta, &z, &z, &c0).is_ok());
+        assert!(r.derivative(&z, &Vector6::repeat(1.0), &z, &c0).is_ok());
     }
 
     fn v6() -> impl Strategy<Value = Vector6<f64>> {
