@@ -93,6 +93,17 @@ impl Outcome {
         Ok(self)
     }
 
+    /// Sets the guide's claim from a template over the evidence added so far
+    /// plus `extra` values (the guide's own printed numbers, named once where
+    /// the check defines them), so a number the claim quotes is not typed twice.
+    ///
+    /// # Errors
+    /// [`ProseError`] if the template names something that is neither.
+    pub fn guide_from(mut self, template: &str, extra: &[(&str, f64)]) -> Result<Self, ProseError> {
+        self.guide = prose::render(template, &self.evidence, extra)?;
+        Ok(self)
+    }
+
     /// Sets Keel's full text from a template over the evidence added so far,
     /// plus `extra` values the sentence shows that are not evidence.
     ///
@@ -249,6 +260,23 @@ mod tests {
             "3e",
         ];
         assert_eq!(ids, expected);
+    }
+
+    /// The guide's claim renders from the evidence and the check's named
+    /// numbers, formatted as `format!` would; a name that is neither is
+    /// refused rather than printed (the control).
+    #[test]
+    fn guide_from_renders_named_numbers() {
+        let o = Outcome::new(Verdict::Agrees, "", "")
+            .with("runs", 96.0)
+            .guide_from(
+                "{runs} runs, {l} m, M = {unit:e}*[[{a}+{b}]]",
+                &[("l", 100.0), ("unit", 1e10), ("a", 0.0027), ("b", -0.0014)],
+            )
+            .unwrap();
+        assert_eq!(o.guide, "96 runs, 100 m, M = 1e10*[[0.0027+-0.0014]]");
+        let e = Outcome::new(Verdict::Agrees, "", "").guide_from("{l} m", &[]).unwrap_err();
+        assert_eq!(e, ProseError::UnknownName { name: "l".into() });
     }
 
     #[test]

@@ -377,15 +377,44 @@ fn digits_off(a: &Matrix3<f64>, b: &Matrix3<f64>, scale: f64) -> f64 {
 /// behind the sign of M3(2,3); the sway response of the 6-DOF rig against the
 /// 3-DOF model (what dropping sway–roll coupling costs). Controls: the wrong
 /// rows (heave instead of yaw) and a flipped M3(2,3) sign must disagree.
+/// Eq. (43) as the guide prints it, in its units (`m_unit` for M3, `d_unit` for D3): each
+/// diagonal entry of M3 the sum of the printed M_RB and M_A digits. Named once
+/// here; the matrices and the guide's sentence are built from these.
+const GUIDE_43: [(&str, f64); 13] = [
+    ("m_unit", 1e10),
+    ("d_unit", 1e9),
+    ("m11_rb", 0.0027),
+    ("m11_a", 0.0017),
+    ("m22_rb", 0.0027),
+    ("m22_a", 0.0042),
+    ("m23", -0.0014),
+    ("m33_rb", 3.7192),
+    ("m33_a", 3.2049),
+    ("d11", 0.0004),
+    ("d22", 0.0003),
+    ("d23", -0.0002),
+    ("d33", 0.8656),
+];
+
 fn check_2c() -> CheckResult {
-    let guide_m3 =
-        Matrix3::new(0.0027 + 0.0017, 0.0, 0.0, 0.0, 0.0027 + 0.0042, -0.0014, 0.0, -0.0014, 3.7192 + 3.2049) * 1e10;
-    let guide_d3 = Matrix3::new(0.0004, 0.0, 0.0, 0.0, 0.0003, -0.0002, 0.0, -0.0002, 0.8656) * 1e9;
+    let g = |name: &str| GUIDE_43.iter().find(|(n, _)| *n == name).map_or(f64::NAN, |(_, v)| *v);
+    let guide_m3 = Matrix3::new(
+        g("m11_rb") + g("m11_a"),
+        0.0,
+        0.0,
+        0.0,
+        g("m22_rb") + g("m22_a"),
+        g("m23"),
+        0.0,
+        g("m23"),
+        g("m33_rb") + g("m33_a"),
+    ) * g("m_unit");
+    let guide_d3 = Matrix3::new(g("d11"), 0.0, 0.0, 0.0, g("d22"), g("d23"), 0.0, g("d23"), g("d33")) * g("d_unit");
     let printed = Rig::builtin("exam2018")?;
     let full = Rig::builtin("rig-full")?;
     let (p3, f3) = (printed.reduce_3dof(), full.reduce_3dof());
-    let m_off = digits_off(&p3.m, &guide_m3, 1e10);
-    let d_off = digits_off(&p3.d, &guide_d3, 1e9);
+    let m_off = digits_off(&p3.m, &guide_m3, g("m_unit"));
+    let d_off = digits_off(&p3.d, &guide_d3, g("d_unit"));
     // Full precision against the printed eq. (43): worst relative entry error.
     let mut worst_rel: f64 = 0.0;
     for (a, b) in [(&f3.m, &guide_m3), (&f3.d, &guide_d3)] {
@@ -404,19 +433,19 @@ fn check_2c() -> CheckResult {
     let mut flipped = p3.m;
     flipped[(1, 2)] = -flipped[(1, 2)];
     flipped[(2, 1)] = -flipped[(2, 1)];
-    let control_wrong_rows = digits_off(&wrong_rows, &guide_m3, 1e10);
-    let control_flipped = digits_off(&flipped, &guide_m3, 1e10);
+    let control_wrong_rows = digits_off(&wrong_rows, &guide_m3, g("m_unit"));
+    let control_flipped = digits_off(&flipped, &guide_m3, g("m_unit"));
 
     // 6-DOF against 3-DOF under a 100 kN sway force from rest, 600 s.
     let tau6 = Vector6::new(0.0, 1.0e5, 0.0, 0.0, 0.0, 0.0);
-    let tau3 = Vector3::new(0.0, 1.0e5, 0.0);
-    let h = 0.1;
+    let tau3 = Vector3::new(tau6[0], tau6[1], tau6[5]);
+    let (h, steps) = (0.1, 6000_u32);
     let mut x6 = State::zeros();
     let mut x3 = SVector::<f64, 6>::zeros();
     let f6 = |x: &State| full.state_derivative(x, &tau6, &Vector3::zeros());
     let (mut dv_max, mut v3_max, mut phi_max, mut dr_max, mut r3_max) = (0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64);
     let mut err3 = None;
-    for _ in 0..6000 {
+    for _ in 0..steps {
         x6 = rk4(&f6, &x6, h)?;
         x3 = rk4_step(
             |_, s| {
@@ -450,13 +479,13 @@ fn check_2c() -> CheckResult {
         (false, true) if extraction_ok => Verdict::Erratum,
         _ => Verdict::Fails,
     };
-    Ok(Outcome::new(
-        verdict,
-        "Assume heave, roll, pitch negligible (w = p = q = 0, J = R(psi)); M3 = 1e10*[[0.0027+0.0017,0,0],\
-         [0,0.0027+0.0042,-0.0014],[0,-0.0014,3.7192+3.2049]], D3 = 1e9*[[0.0004,0,0],[0,0.0003,-0.0002],\
-         [0,-0.0002,0.8656]]",
-        "",
-    )
+    Ok(Outcome::new(verdict, "", "")
+    .guide_from(
+        "Assume heave, roll, pitch negligible (w = p = q = 0, J = R(psi)); M3 = {m_unit:e}*[[{m11_rb}+{m11_a},0,0],\
+         [0,{m22_rb}+{m22_a},{m23}],[0,{m23},{m33_rb}+{m33_a}]], D3 = {d_unit:e}*[[{d11},0,0],[0,{d22},{d23}],\
+         [0,{d23},{d33}]]",
+        &GUIDE_43,
+    )?
     .with("printed_M3_max_diff_printed_digits", m_off)
     .with("printed_D3_max_diff_printed_digits", d_off)
     .with("full_M3_11", f3.m[(0, 0)])
@@ -483,13 +512,17 @@ fn check_2c() -> CheckResult {
          M3(2,3) = {full_M3_23:.4e}, D3 = diag({full_D3_11:.4e}, {full_D3_22:.4e}, {full_D3_33:.4e}) with D3(2,3) = \
          {full_D3_23:.4e}: the printed one-digit entries are off by up to {guide_vs_full_worst_rel_error:.0%} %. The \
          reduction drops the sway-roll coupling (M(2,4), D(2,4)), which barely matters for slow horizontal motion: \
-         under a 100 kN sway step (600 s) the 6-DOF rig rolls at most {sway_step_peak_roll_deg:.3} deg and its sway \
+         under a {sway_step_kN} kN sway step ({sway_step_s} s) the 6-DOF rig rolls at most {sway_step_peak_roll_deg:.3} deg and its sway \
          velocity departs from the 3-DOF model by at most {sway_step_6dof_vs_3dof_max_rel_dv:.1%} % (yaw rate \
          {sway_step_6dof_vs_3dof_max_rel_dr:.1%} %); both tend to v = D3^-1 tau = {sway_step_steady_v_mps:.4} m/s \
          (static heel {static_heel_deg:.4} deg). The coupling matters for roll and pitch themselves (2a), not for the \
          plane. Controls rejected: heave rows instead of yaw differ by {control_wrong_rows_printed_digits:.0} printed \
          digits, a flipped M3(2,3) by {control_flipped_sign_printed_digits:.0}.",
-        &[("static_heel_deg", phi_static.to_degrees())],
+        &[
+            ("static_heel_deg", phi_static.to_degrees()),
+            ("sway_step_kN", tau3[1] / 1e3),
+            ("sway_step_s", f64::from(steps) * h),
+        ],
     )?
     .finding("M3 and D3 match Appendix A digit for digit; the dropped sway-roll coupling changes sway velocity by {sway_step_6dof_vs_3dof_max_rel_dv:.1%} %")?)
 }

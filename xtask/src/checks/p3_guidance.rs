@@ -217,8 +217,20 @@ struct Sweep {
     map: Vec<(f64, f64, bool)>,
 }
 
+/// The aim point's offset along the body x axis in 3d (m), the guide's 100 m.
+const AIM_OFFSET_M: f64 = 100.0;
+/// The 3d sweep's grid: target speed U_t (m/s), approach speed U_max (m/s),
+/// Δ (m) and the heading loop's ω (rad/s).
+const SWEEP_U_T: [f64; 4] = [0.5, 1.0, 2.0, 3.0];
+/// See [`SWEEP_U_T`].
+const SWEEP_U_MAX: [f64; 2] = [1.0, 3.0];
+/// See [`SWEEP_U_T`].
+const SWEEP_DELTA: [f64; 4] = [50.0, 100.0, 200.0, 400.0];
+/// See [`SWEEP_U_T`].
+const SWEEP_OMEGA: [f64; 3] = [0.03, 0.1, 0.3];
+
 fn sweep(aim: AimKind) -> Result<Sweep, Box<dyn std::error::Error>> {
-    let l = 100.0;
+    let l = AIM_OFFSET_M;
     let duration = 4000.0;
     let mut s = Sweep {
         runs: 0,
@@ -232,10 +244,10 @@ fn sweep(aim: AimKind) -> Result<Sweep, Box<dyn std::error::Error>> {
         map: Vec::new(),
     };
     let mut grid = Vec::new();
-    for &u_t in &[0.5, 1.0, 2.0, 3.0] {
-        for &u_max in &[1.0, 3.0] {
-            for &delta in &[50.0, 100.0, 200.0, 400.0] {
-                for &omega in &[0.03, 0.1, 0.3] {
+    for &u_t in &SWEEP_U_T {
+        for &u_max in &SWEEP_U_MAX {
+            for &delta in &SWEEP_DELTA {
+                for &omega in &SWEEP_OMEGA {
                     grid.push((u_t, u_max, delta, omega));
                 }
             }
@@ -316,13 +328,14 @@ fn stability_map(ship: &Sweep) -> Figure {
 
 /// 3d: where the ship settles with the aim point of eq. (70), and when.
 fn check_3d() -> CheckResult {
-    let l = 100.0;
-    // A case where the claim holds (g = U_max L / (Δ U_t) = 0.44 < 1) ...
+    let l = AIM_OFFSET_M;
+    // A case where the claim holds (g = U_max L / (Δ U_t) < 1) ...
     let mut good = TrackingConfig { duration: 3000.0, ..TrackingConfig::default() };
     good.guidance.aim = AimKind::ShipHeadingOffset;
+    good.guidance.offset = [l, 0.0];
     good.guidance.delta = 300.0;
     let sg = simulate(&good)?.summary;
-    // ... and the same ship, target and gains with Δ = 100 m (g = 1.33 > 1).
+    // ... and the same ship, target and gains with a Δ that makes g > 1.
     let mut bad = good;
     bad.guidance.delta = 100.0;
     let sb = simulate(&bad)?.summary;
@@ -333,7 +346,8 @@ fn check_3d() -> CheckResult {
     let mut rest = good;
     rest.target.speed = 0.0;
     let (mut rest_range_min, mut rest_range_max, mut rest_spread_min) = (f64::INFINITY, 0.0_f64, f64::INFINITY);
-    for (p, psi) in [([0.0, 0.0], 0.0), ([1400.0, 0.0], 2.0), ([0.0, -1400.0], -1.0)] {
+    let rest_starts = [([0.0, 0.0], 0.0), ([1400.0, 0.0], 2.0), ([0.0, -1400.0], -1.0)];
+    for (p, psi) in rest_starts {
         let mut c = rest;
         c.initial_position = p;
         c.initial_heading = psi;
@@ -361,11 +375,15 @@ fn check_3d() -> CheckResult {
     } else {
         Verdict::Fails
     };
-    Ok(Outcome::new(
-        verdict,
-        "the ship settles 100 m in front of the target on the same course",
-        "",
-    )
+    // The loop gain g = U_max L / (Δ U_t) of the two examples.
+    let gain = |c: &TrackingConfig| c.guidance.u_a_max * l / (c.guidance.delta * c.target.speed);
+    let range = |v: &[f64]| (v.iter().copied().fold(f64::INFINITY, f64::min), v.iter().copied().fold(0.0, f64::max));
+    let (u_t_lo, u_t_hi) = range(&SWEEP_U_T);
+    let (u_max_lo, u_max_hi) = range(&SWEEP_U_MAX);
+    let (delta_lo, delta_hi) = range(&SWEEP_DELTA);
+    let (omega_lo, omega_hi) = range(&SWEEP_OMEGA);
+    Ok(Outcome::new(verdict, "", "")
+    .guide_from("the ship settles {l} m in front of the target on the same course", &[("l", l)])?
     .with("sweep_runs", ship.runs as f64)
     .with("ship_heading_settled_runs", ship.settled as f64)
     .with("ship_heading_predicted_stable", ship.stable_predicted as f64)
@@ -389,19 +407,37 @@ fn check_3d() -> CheckResult {
          the aim point sideways by L*dpsi, feeding back into chi_d with gain g = U_max*L/(Delta*U_t). Linearizing \
          with the heading loop psi'' + 2 zeta w psi' + w^2 (psi - chi_d) = 0 gives \
          s^3 + 2 zeta w s^2 + w^2 (1-g) s + w^2 U_max/Delta: stable iff g < 1 and 2 zeta w (1-g) > U_max/Delta. \
-         Simulation sweep (U_t 0.5-3 m/s, U_max 1-3 m/s, Delta 50-400 m, w 0.03-0.3 rad/s; {sweep_runs} runs): it \
+         Simulation sweep (U_t {u_t_lo}-{u_t_hi} m/s, U_max {u_max_lo}-{u_max_hi} m/s, Delta {delta_lo}-{delta_hi} m, \
+         w {omega_lo}-{omega_hi} rad/s; {sweep_runs} runs): it \
          settles in {ship_heading_settled_runs} runs and the criterion predicts every one of the {decided} clear-cut \
          runs ({ship_heading_marginal_runs} marginal); otherwise the ship orbits the target at \
-         {orbit_range_min_m:.0}-{orbit_range_max_m:.0} m and never settles. Example U_t = 1.5, U_max = 2: Delta = \
-         300 m (g = 0.44) settles at ({example_g044_rel_along_m:.1}, {example_g044_rel_cross_m:.1}) m in the target \
-         frame; Delta = 100 m (g = 1.33) keeps circling (spread {example_g133_tail_spread_m:.0} m). A target at rest \
-         has no 'same course' but a whole circle of equilibria (100 m off, target dead astern, any heading), none of \
-         them attracting: from 3 starts the ship ends circling the target at \
+         {orbit_range_min_m:.0}-{orbit_range_max_m:.0} m and never settles. Example U_t = {ex_u_t}, U_max = \
+         {ex_u_max}: Delta = {good_delta} m (g = {good_g:.2}) settles at ({example_g044_rel_along_m:.1}, \
+         {example_g044_rel_cross_m:.1}) m in the target frame; Delta = {bad_delta} m (g = {bad_g:.2}) keeps circling \
+         (spread {example_g133_tail_spread_m:.0} m). A target at rest has no 'same course' but a whole circle of \
+         equilibria ({l} m off, target dead astern, any heading), none of them attracting: from {rest_starts} starts \
+         the ship ends circling the target at \
          {target_at_rest_final_range_min_m:.0}-{target_at_rest_final_range_max_m:.0} m. An aim point rotated by the \
          TARGET's course R(chi_t) removes the feedback (g = 0): settles in {target_course_settled_runs}/{target_runs} \
-         runs, all predicted by 2 zeta w > U_max/Delta, including Delta = 100 m at ({target_aim_along:.1}, \
+         runs, all predicted by 2 zeta w > U_max/Delta, including Delta = {bad_delta} m at ({target_aim_along:.1}, \
          {target_aim_cross:.1}) m",
         &[
+            ("l", l),
+            ("u_t_lo", u_t_lo),
+            ("u_t_hi", u_t_hi),
+            ("u_max_lo", u_max_lo),
+            ("u_max_hi", u_max_hi),
+            ("delta_lo", delta_lo),
+            ("delta_hi", delta_hi),
+            ("omega_lo", omega_lo),
+            ("omega_hi", omega_hi),
+            ("ex_u_t", good.target.speed),
+            ("ex_u_max", good.guidance.u_a_max),
+            ("good_delta", good.guidance.delta),
+            ("good_g", gain(&good)),
+            ("bad_delta", bad.guidance.delta),
+            ("bad_g", gain(&bad)),
+            ("rest_starts", rest_starts.len() as f64),
             ("decided", decided(&ship) as f64),
             ("target_runs", tgt.runs as f64),
             ("target_aim_along", sbt.final_relative[0]),
