@@ -7,10 +7,14 @@
 #![allow(clippy::unwrap_used, missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use keel_allocation::{Constrained, ForbiddenSector, PowerModel, PseudoInverse, RateAware};
+use keel_allocation::{Constrained, PseudoInverse};
 use keel_models::thruster::ThrusterLayout;
 use nalgebra::Vector3;
 use std::hint::black_box;
+
+#[path = "../examples/shared/bench_cases.rs"]
+mod bench_cases;
+use bench_cases::{DEMANDS, SLACK};
 
 fn benches(c: &mut Criterion) {
     let layout = ThrusterLayout::exam2018();
@@ -20,7 +24,7 @@ fn benches(c: &mut Criterion) {
 
     let mut con = Constrained::new(&layout, &[1.0; 4]).unwrap();
     // Alternate a feasible and a saturating demand so no solve is a repeat.
-    let demands = [Vector3::new(-3.0e5, 1.2e5, 2.0e7), Vector3::new(2.5e6, 1.5e6, 6.0e7)];
+    let demands = DEMANDS;
     let mut k = 0;
     c.bench_function("alloc_constrained", |b| {
         b.iter(|| {
@@ -31,7 +35,7 @@ fn benches(c: &mut Criterion) {
 
     // Two slack demands alternately: met with every thruster inside its
     // limit, so the closed-form optimum is returned without iterating.
-    let slack = [Vector3::new(-3.0e5, 1.2e5, 2.0e7), Vector3::new(2.0e5, -1.0e5, -1.0e7)];
+    let slack = SLACK;
     let mut k = 0;
     c.bench_function("alloc_constrained_slack", |b| {
         b.iter(|| {
@@ -41,16 +45,9 @@ fn benches(c: &mut Criterion) {
     });
 
     // The rate-aware solve in a loop at 10 Hz: the state follows the
-    // commands, the demand alternates as above; two forbidden sectors per
+    // commands, the demand alternates as above; one forbidden sector per
     // azimuth and 15 MW available.
-    let mut ra = RateAware::new(&layout, &[1.0; 4], 0.1).unwrap();
-    for i in 0..4 {
-        let a = 90.0 * i as f64;
-        let s = [ForbiddenSector::from_degrees(a + 30.0, a + 60.0).unwrap()];
-        ra.set_forbidden_sectors(i, &s).unwrap();
-    }
-    ra.set_power_limit(&[PowerModel::exam2018(); 4], 15e6).unwrap();
-    ra.set_state(&[(1.0, 0.0); 4]).unwrap();
+    let mut ra = bench_cases::rate_aware(&layout);
     let mut k = 0;
     c.bench_function("alloc_rate_aware", |b| {
         b.iter(|| {

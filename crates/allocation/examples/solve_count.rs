@@ -11,27 +11,23 @@
 //! ```
 #![allow(clippy::unwrap_used, missing_docs)]
 
-use keel_allocation::{Constrained, ForbiddenSector, PowerModel, RateAware};
+use keel_allocation::Constrained;
 use keel_models::thruster::ThrusterLayout;
-use nalgebra::Vector3;
 use std::hint::black_box;
+
+#[path = "shared/bench_cases.rs"]
+mod bench_cases;
+use bench_cases::{DEMANDS, SLACK};
 
 fn main() {
     let n: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(1000);
     let which = std::env::args().nth(2).unwrap_or_else(|| "constrained".into());
     let layout = ThrusterLayout::exam2018();
-    let demands = [Vector3::new(-3.0e5, 1.2e5, 2.0e7), Vector3::new(2.5e6, 1.5e6, 6.0e7)];
+    let demands = DEMANDS;
     let mut iters = [0u32; 2];
     match which.as_str() {
         "rate" => {
-            let mut ra = RateAware::new(&layout, &[1.0; 4], 0.1).unwrap();
-            for i in 0..4 {
-                let a = 90.0 * i as f64;
-                let s = [ForbiddenSector::from_degrees(a + 30.0, a + 60.0).unwrap()];
-                ra.set_forbidden_sectors(i, &s).unwrap();
-            }
-            ra.set_power_limit(&[PowerModel::exam2018(); 4], 15e6).unwrap();
-            ra.set_state(&[(1.0, 0.0); 4]).unwrap();
+            let mut ra = bench_cases::rate_aware(&layout);
             let (mut stalled, mut total, mut most) = (0, 0, 0);
             for k in 0..n {
                 let s = ra.solve(black_box(&demands[k % 2])).unwrap();
@@ -49,7 +45,7 @@ fn main() {
         }
         "slack" => {
             let mut con = Constrained::new(&layout, &[1.0; 4]).unwrap();
-            let slack = [Vector3::new(-3.0e5, 1.2e5, 2.0e7), Vector3::new(2.0e5, -1.0e5, -1.0e7)];
+            let slack = SLACK;
             for k in 0..n {
                 let s = con.solve(black_box(&slack[k % 2])).unwrap();
                 iters[k % 2] = s.iterations;
