@@ -25,8 +25,13 @@
 //! because every noise is isotropic. The propagation `F_d P F_dᵀ` never forms
 //! `F_d`: it applies `F_d`'s five block rows as row operations, first to `P`
 //! (`W = F_d P`, upper block triangle only), then to `Wᵀ` (`P⁺ = F_d Wᵀ`, lower
-//! block triangle only), on stack arrays, and mirrors the result; one rotation
-//! matrix `R(q)` per step serves the nominal and the error propagation.
+//! block triangle only), and mirrors the result into a spare buffer that
+//! becomes `P` once it is checked finite, so nothing is copied; one rotation
+//! matrix `R(q)` per step serves the nominal and the error propagation, and
+//! `Exp(hω)` is a series with no `sin_cos` call (`exp_small`). The step runs
+//! under pulp's runtime dispatch (AVX2 where the CPU has it) with the
+//! portable build's operations in the same order, so every machine gets the
+//! same bits.
 //!
 //! Updates are Joseph-form (`P ← (I − KH) P (I − KH)ᵀ + K R Kᵀ`, evaluated as
 //! its exact expansion `P + N Kᵀ + K Nᵀ`, `N = ½KS − (HP)ᵀ`, valid for any
@@ -183,7 +188,7 @@ impl NominalState {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Eskf {
     x: NominalState,
-    p: Mat15,
+    p: Covariance,
     cfg: EskfConfig,
     /// Diagonal of `Q_d` per block: v, θ, b_a, b_g.
     qd: [f64; 4],
@@ -206,17 +211,19 @@ fn check_vec3(input: &'static str, v: &Vector3<f64>) -> Result<(), InvalidInput>
 
 /// Every entry finite. `x · 0` is `±0` for a finite `x` and NaN for an
 /// infinite or NaN one, and NaN survives addition; the products are summed in
-/// two independent lanes, so the loop vectorizes (a per-entry `is_finite`
+/// four independent lanes, so the loop vectorizes (a per-entry `is_finite`
 /// fold compiles to a long integer-compare sequence on baseline x86-64).
+#[inline(always)]
 fn all_finite(v: &[f64]) -> bool {
-    let mut acc = [0.0; 2];
-    let mut pairs = v.chunks_exact(2);
-    for c in &mut pairs {
-        acc[0] += c[0] * 0.0;
-        acc[1] += c[1] * 0.0;
+    let mut acc = [0.0; 4];
+    let mut quads = v.chunks_exact(4);
+    for c in &mut quads {
+        for (a, x) in acc.iter_mut().zip(c) {
+            *a += x * 0.0;
+        }
     }
-    let tail: f64 = pairs.remainder().iter().map(|x| x * 0.0).sum();
-    acc[0] + acc[1] + tail == 0.0
+    let tail: f64 = quads.remainder().iter().map(|x| x * 0.0).sum();
+    acc[0] + acc[1] + acc[2] + acc[3] + tail == 0.0
 }
 
 fn all_finite_nominal(x: &NominalState) -> bool {
@@ -278,7 +285,7 @@ impl Eskf {
             x: x0,
             // Exactly symmetric from here on: predict reads P's rows as its
             // storage columns.
-            p: (p0 + p0.transpose()) * 0.5,
+            p: Covariance::new((p0 + p0.transpose()) * 0.5),
             qd: [h * qa, h * qg, h * qba, h * qbg],
             alpha: [1.0 - h / ta, 1.0 - h / tg],
             r_pos: diag(cfg.gnss_position_sigma),
@@ -303,7 +310,7 @@ impl Eskf {
 
     /// The error-state covariance `P` (order `[δp, δv, δθ, δb_a, δb_g]`).
     pub fn covariance(&self) -> &Mat15 {
-        &self.p
+        self.p.current()
     }
 
     /// Heading ψ of the nominal attitude (rad, `[−π, π)`): `atan2(R₂₁, R₁₁)`
@@ -323,6 +330,14 @@ impl Eskf {
     /// entry, or `predicted state` (with [`Reason::Overflow`]) if the result
     /// would not be finite; the filter is then unchanged.
     pub fn predict(&mut self, f_imu: &Vector3<f64>, omega_imu: &Vector3<f64>) -> Result<(), EskfError> {
+        pulp::Arch::new().dispatch(Predict { filter: self, f_imu, omega_imu })
+    }
+
+    /// [`Eskf::predict`]'s body, compiled for whatever instruction set its
+    /// caller is: the portable one when called directly, the CPU's widest
+    /// through [`Predict`].
+    #[inline(always)]
+    fn predict_here(&mut self, f_imu: &Vector3<f64>, omega_imu: &Vector3<f64>) -> Result<(), EskfError> {
         check_vec3("f_imu", f_imu)?;
         check_vec3("omega_imu", omega_imu)?;
         let h = self.cfg.h;
@@ -350,58 +365,14 @@ impl Eskf {
             c: dq.to_rotation_matrix().into_inner().data.0,
             alpha: self.alpha,
         };
-        let z = self.propagate(&k);
-        if !(all_finite_nominal(&x) && all_finite(z.as_flattened())) {
+        let (p, next, w) = self.p.split();
+        propagate(&k, &self.qd, &p.data.0, w, &mut next.data.0);
+        if !(all_finite(next.as_slice()) && all_finite_nominal(&x)) {
             return Err(InvalidInput::scalar("predicted state", f64::INFINITY, Reason::Overflow).into());
         }
         self.x = x;
-        self.p.data.0 = z;
+        self.p.commit();
         Ok(())
-    }
-
-    /// `P⁺ = F_d P F_dᵀ + Q_d` in two passes of `F_d`'s block-row structure
-    /// (block upper triangular): `F_pp = I`, `F_pv = hI`; `F_vv = I`,
-    /// `F_vθ = −hR[f]×`, `F_vb_a = −hR`; `F_θθ = C = Exp(−hω)`,
-    /// `F_θb_g = −hI`; `F_b_a = α_a I`, `F_b_g = α_g I`.
-    ///
-    /// Pass 1 is `W = F_d P`, row operations on `P`'s rows (contiguous in
-    /// nalgebra's column-major storage because `P` is symmetric), block row
-    /// `i` only over block columns `k ≥ i`. Since `P⁺` is symmetric,
-    /// `P⁺ = F_d Wᵀ`: pass 2 is the same row operations on `Wᵀ`, block row
-    /// `j` only over block columns `i ≤ j` (which need `W_ik` with `k ≥ j ≥ i`,
-    /// exactly what pass 1 made). Pass 2's row `a` is column `a` of `P⁺` in
-    /// storage order down to its diagonal block; the off-diagonal blocks are
-    /// then mirrored, the diagonal ones symmetrized and `Q_d` (diagonal) added.
-    /// Returned: `P⁺`'s storage, exactly symmetric.
-    fn propagate(&self, k: &RowOps) -> Rows {
-        let mut w = [[0.0; NE]; NE];
-        k.apply_upper(&self.p.data.0, &mut w);
-        let mut z = [[0.0; NE]; NE];
-        k.apply_lower_of_transpose(&w, &mut z);
-        // Row a of z, read as storage column a, is P⁺ down to a's diagonal
-        // block: mirror the off-diagonal blocks, symmetrize the diagonal ones,
-        // add Q_d.
-        for ab in 0..5 {
-            for jb in 0..ab {
-                for r in 0..3 {
-                    for c in 0..3 {
-                        z[3 * jb + c][3 * ab + r] = z[3 * ab + r][3 * jb + c];
-                    }
-                }
-            }
-            for r in 0..3 {
-                for c in 0..r {
-                    let (i, j) = (3 * ab + r, 3 * ab + c);
-                    let s = 0.5 * (z[i][j] + z[j][i]);
-                    z[i][j] = s;
-                    z[j][i] = s;
-                }
-                if ab > 0 {
-                    z[3 * ab + r][3 * ab + r] += self.qd[ab - 1];
-                }
-            }
-        }
-        z
     }
 
     /// GNSS position update, `y = pⁿ + v`, `cov(v) = diag(σ_p²)` (m, NED).
@@ -484,7 +455,7 @@ impl Eskf {
         gate: Option<f64>,
     ) -> Result<Innovation<M>, EskfError> {
         // H P = h_s P[off..off+3, :] (M × 15), S = H P Hᵀ + R.
-        let hp: SMatrix<f64, M, NE> = hs * self.p.fixed_rows::<3>(off);
+        let hp: SMatrix<f64, M, NE> = hs * self.p.current().fixed_rows::<3>(off);
         let s = hp.fixed_columns::<3>(off) * hs.transpose() + r;
         let s = (s + s.transpose()) * 0.5;
         let chol = Cholesky::new(s).ok_or(EskfError::SingularInnovation)?;
@@ -506,7 +477,9 @@ impl Eskf {
         // (whole columns: they vectorize better than the upper triangle).
         let n = k * s * 0.5 - hp.transpose();
         let (kc, nc) = (&k.data.0, &n.data.0);
-        let mut z: Rows = self.p.data.0;
+        let (p, next, _) = self.p.split();
+        next.copy_from(p);
+        let z = &mut next.data.0;
         for (j, col) in z.iter_mut().enumerate() {
             for m in 0..M {
                 let (kj, nj) = (kc[m][j], nc[m][j]);
@@ -553,8 +526,116 @@ impl Eskf {
             return Err(EskfError::SingularInnovation);
         }
         self.x = x;
-        self.p.data.0 = z;
+        self.p.commit();
         Ok(Innovation { nu: *nu, s, nis, accepted: true })
+    }
+}
+
+/// `P⁺ = F_d P F_dᵀ + Q_d` in two passes of `F_d`'s block-row structure
+/// (block upper triangular): `F_pp = I`, `F_pv = hI`; `F_vv = I`,
+/// `F_vθ = −hR[f]×`, `F_vb_a = −hR`; `F_θθ = C = Exp(−hω)`,
+/// `F_θb_g = −hI`; `F_b_a = α_a I`, `F_b_g = α_g I`.
+///
+/// Pass 1 is `W = F_d P`, row operations on `P`'s rows (contiguous in
+/// nalgebra's column-major storage because `P` is symmetric), block row
+/// `i` only over block columns `k ≥ i`. Since `P⁺` is symmetric,
+/// `P⁺ = F_d Wᵀ`: pass 2 is the same row operations on `Wᵀ`, block row
+/// `j` only over block columns `i ≤ j` (which need `W_ik` with `k ≥ j ≥ i`,
+/// exactly what pass 1 made). Pass 2's row `a` is column `a` of `P⁺` in
+/// storage order down to its diagonal block; the off-diagonal blocks are
+/// then mirrored, the diagonal ones symmetrized and `Q_d` (diagonal) added.
+/// Written: `P⁺`'s storage into `z`, exactly symmetric; `w` is scratch
+/// (only its upper block triangle is written and read).
+#[inline(always)]
+fn propagate(k: &RowOps, qd: &[f64; 4], p: &Rows, w: &mut Rows, z: &mut Rows) {
+    k.apply_upper(p, w);
+    k.apply_lower_of_transpose(w, z);
+    // Row a of z, read as storage column a, is P⁺ down to a's diagonal
+    // block: mirror the off-diagonal blocks, symmetrize the diagonal ones,
+    // add Q_d.
+    for ab in 0..5 {
+        for jb in 0..ab {
+            for r in 0..3 {
+                for c in 0..3 {
+                    z[3 * jb + c][3 * ab + r] = z[3 * ab + r][3 * jb + c];
+                }
+            }
+        }
+        for r in 0..3 {
+            for c in 0..r {
+                let (i, j) = (3 * ab + r, 3 * ab + c);
+                let s = 0.5 * (z[i][j] + z[j][i]);
+                z[i][j] = s;
+                z[j][i] = s;
+            }
+            if ab > 0 {
+                z[3 * ab + r][3 * ab + r] += qd[ab - 1];
+            }
+        }
+    }
+}
+
+/// The error covariance with a spare buffer of its size and a scratch one.
+/// A step writes its candidate `P⁺` into the spare buffer and makes it the
+/// current one only once it is checked ([`Covariance::commit`]), so a refused
+/// step leaves `P` as it was and an accepted one copies nothing. The spare and
+/// scratch contents are not part of the filter's state: equality compares the
+/// current `P` only.
+#[derive(Debug, Clone)]
+struct Covariance {
+    m: [Mat15; 2],
+    /// Index of the current `P` in `m` (0 or 1).
+    cur: usize,
+    /// Scratch for the propagation's `W = F_d P`.
+    w: Rows,
+}
+
+impl Covariance {
+    fn new(p: Mat15) -> Self {
+        Self { m: [p, p], cur: 0, w: [[0.0; NE]; NE] }
+    }
+
+    fn current(&self) -> &Mat15 {
+        &self.m[self.cur & 1]
+    }
+
+    /// The current `P`, the spare buffer and the scratch.
+    fn split(&mut self) -> (&Mat15, &mut Mat15, &mut Rows) {
+        let [a, b] = &mut self.m;
+        if self.cur & 1 == 0 { (a, b, &mut self.w) } else { (b, a, &mut self.w) }
+    }
+
+    /// Makes the spare buffer the current `P`.
+    fn commit(&mut self) {
+        self.cur ^= 1;
+    }
+}
+
+impl PartialEq for Covariance {
+    fn eq(&self, other: &Self) -> bool {
+        self.current() == other.current()
+    }
+}
+
+/// [`Eskf::predict`] as a pulp operation: `with_simd` is inlined into pulp's
+/// `#[target_feature]` entry point, so the mechanization and the row
+/// operations are compiled for the widest instruction set the CPU has (AVX2
+/// on x86-64 v3), chosen at run time. The operations and their order are
+/// those of the portable build (Rust does not contract `a * b + c` into a
+/// fused multiply-add), so the result is the same bit for bit on every
+/// machine.
+struct Predict<'a> {
+    filter: &'a mut Eskf,
+    f_imu: &'a Vector3<f64>,
+    omega_imu: &'a Vector3<f64>,
+}
+
+impl pulp::WithSimd for Predict<'_> {
+    type Output = Result<(), EskfError>;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+        self.filter.predict_here(self.f_imu, self.omega_imu)
     }
 }
 
@@ -565,7 +646,7 @@ type B3 = [[f64; 3]; 3];
 /// column-major storage read as rows of the transpose.
 type Rows = [[f64; NE]; NE];
 
-/// The nonzero blocks of `F_d` (see [`Eskf::propagate`]), applied to the rows
+/// The nonzero blocks of `F_d` (see [`propagate`]), applied to the rows
 /// of a 15 × 15 matrix.
 struct RowOps {
     h: f64,
@@ -587,31 +668,38 @@ impl RowOps {
     #[inline(always)]
     fn apply_upper(&self, x: &Rows, y: &mut Rows) {
         let (h, rh, f, c, [aa, ag]) = (self.h, &self.rh, &self.f, &self.c, self.alpha);
-        for n in 0..NE {
-            for r in 0..3 {
+        // Each loop runs along a row (contiguous), so it vectorizes; every
+        // entry is the same expression, in the same order, as per column.
+        for r in 0..3 {
+            for n in 0..NE {
                 y[r][n] = x[r][n] + h * x[3 + r][n];
             }
         }
-        for n in 3..NE {
+        // u = [f]× x_θ + x_a over the columns 3..15.
+        let mut u = [[0.0; NE - 3]; 3];
+        for (m, n) in (3..NE).enumerate() {
             let (t0, t1, t2) = (x[6][n], x[7][n], x[8][n]);
-            let u =
-                [f[1] * t2 - f[2] * t1 + x[9][n], f[2] * t0 - f[0] * t2 + x[10][n], f[0] * t1 - f[1] * t0 + x[11][n]];
-            for r in 0..3 {
-                y[3 + r][n] = x[3 + r][n] - (rh[r][0] * u[0] + rh[r][1] * u[1] + rh[r][2] * u[2]);
+            u[0][m] = f[1] * t2 - f[2] * t1 + x[9][n];
+            u[1][m] = f[2] * t0 - f[0] * t2 + x[10][n];
+            u[2][m] = f[0] * t1 - f[1] * t0 + x[11][n];
+        }
+        for r in 0..3 {
+            for m in 0..NE - 3 {
+                y[3 + r][m + 3] = x[3 + r][m + 3] - (rh[r][0] * u[0][m] + rh[r][1] * u[1][m] + rh[r][2] * u[2][m]);
             }
         }
-        for n in 6..NE {
-            for r in 0..3 {
+        for r in 0..3 {
+            for n in 6..NE {
                 y[6 + r][n] = c[r][0] * x[6][n] + c[r][1] * x[7][n] + c[r][2] * x[8][n] - h * x[12 + r][n];
             }
         }
-        for n in 9..NE {
-            for r in 0..3 {
+        for r in 0..3 {
+            for n in 9..NE {
                 y[9 + r][n] = aa * x[9 + r][n];
             }
         }
-        for n in 12..NE {
-            for r in 0..3 {
+        for r in 0..3 {
+            for n in 12..NE {
                 y[12 + r][n] = ag * x[12 + r][n];
             }
         }
@@ -657,10 +745,39 @@ impl RowOps {
 /// `q ⊗ Exp(h ω)`, renormalized (one first-order step of `1 − |q|²`, which
 /// keeps the norm within a few ulp of 1 indefinitely), and the increment `Exp(h ω)`.
 fn attitude_step(q: &UnitQuaternion<f64>, w: &Vector3<f64>, h: f64) -> (UnitQuaternion<f64>, UnitQuaternion<f64>) {
-    let dq = UnitQuaternion::from_scaled_axis(w * h);
+    let dq = exp_small(&(w * h));
     let mut qn = q * dq;
     qn.renormalize_fast();
     (qn, dq)
+}
+
+/// Below this rotation angle (rad), [`exp_small`] uses its series.
+const EXP_SERIES_MAX_ANGLE: f64 = 0.125;
+/// `cos x = 1 + Σ c_k x^{2k}`: `c_k = (−1)^k / (2k)!`, k = 1..4.
+const EXP_COS_SERIES: [f64; 4] = [-1.0 / 2.0, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40_320.0];
+/// `sin x / x = 1 + Σ s_k x^{2k}`: `s_k = (−1)^k / (2k + 1)!`, k = 1..4.
+const EXP_SINC_SERIES: [f64; 4] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5_040.0, 1.0 / 362_880.0];
+
+/// The quaternion exponential `Exp(θ) = [cos(|θ|/2), sin(|θ|/2) θ/|θ|]`
+/// (Solà 2017, eq. (101)) of a rotation vector `θ` (rad). For
+/// `|θ| < 0.125` rad (a gyro rate below 12.5 rad/s at 100 Hz) it evaluates
+/// `cos(x)` and `sin(x)/x`, `x = |θ|/2`, as their Taylor series in `x²` to
+/// the `x⁸` term (Horner form), whose truncation error (`x¹⁰/10!` < 3e-20)
+/// is below half an ulp of 1: no square root, no division and no `sin_cos`
+/// call. Larger
+/// angles take nalgebra's `from_scaled_axis`.
+fn exp_small(theta: &Vector3<f64>) -> UnitQuaternion<f64> {
+    let t2 = theta.norm_squared();
+    if t2 >= EXP_SERIES_MAX_ANGLE * EXP_SERIES_MAX_ANGLE || t2.is_nan() {
+        return UnitQuaternion::from_scaled_axis(*theta);
+    }
+    let x2 = 0.25 * t2;
+    let [c1, c2, c3, c4] = EXP_COS_SERIES;
+    let [s1, s2, s3, s4] = EXP_SINC_SERIES;
+    let cos = 1.0 + x2 * (c1 + x2 * (c2 + x2 * (c3 + x2 * c4)));
+    let sinc = 1.0 + x2 * (s1 + x2 * (s2 + x2 * (s3 + x2 * s4)));
+    let v = theta * (0.5 * sinc);
+    UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(cos, v.x, v.y, v.z))
 }
 
 /// Finite, symmetric (to 1e-9 relative) and positive definite (Cholesky).
@@ -717,7 +834,7 @@ mod tests {
         let mut f = filter();
         // A full, correlated P.
         let l = Mat15::from_fn(|i, j| if i >= j { 0.05 + ((i * 7 + j * 3) % 5) as f64 * 0.02 } else { 0.0 });
-        f.p = l * l.transpose() + Mat15::identity() * 1e-3;
+        f.p = Covariance::new(l * l.transpose() + Mat15::identity() * 1e-3);
         let (fi, wi) = (Vector3::new(0.3, -0.2, -9.7), Vector3::new(0.05, -0.1, 0.2));
         let h = f.cfg.h;
         let r = *f.x.q.to_rotation_matrix().matrix();
@@ -735,9 +852,10 @@ mod tests {
         for (b, q) in f.qd.iter().enumerate() {
             qd.fixed_rows_mut::<3>(3 * (b + 1)).fill(*q);
         }
-        let want = fd * f.p * fd.transpose() + Mat15::from_diagonal(&qd);
+        let want = fd * f.covariance() * fd.transpose() + Mat15::from_diagonal(&qd);
         f.predict(&fi, &wi).unwrap();
-        assert!((f.p - want).amax() < 1e-14 * want.amax(), "{}", (f.p - want).amax());
+        let err = (f.covariance() - want).amax();
+        assert!(err < 1e-14 * want.amax(), "{err}");
     }
 
     /// The linearization holds: propagating a small perturbation of the
@@ -828,7 +946,8 @@ mod tests {
         let blind = EskfConfig { gnss_velocity_sigma: [0.1, 0.1, 1e6], ..EskfConfig::default() };
         let mut b = Eskf { r_vel: Matrix3::from_diagonal(&Vector3::new(0.01, 0.01, 1e12)), cfg: blind, ..f.clone() };
         b.update_velocity(&y).unwrap();
-        assert!((a.p - b.p).amax() < 1e-9 * a.p.amax(), "{}", (a.p - b.p).amax());
+        let (pa, pb) = (a.covariance(), b.covariance());
+        assert!((pa - pb).amax() < 1e-9 * pa.amax(), "{}", (pa - pb).amax());
         assert!((a.x.v - b.x.v).amax() < 1e-9);
         let mut c = f.clone();
         c.update_velocity(&y).unwrap();
@@ -880,10 +999,67 @@ mod tests {
             Err(EskfError::Invalid(InvalidInput { reason: Reason::Singular, .. }))
         ));
     }
+    /// The series exponential agrees with nalgebra's `from_scaled_axis` to
+    /// within 2 ulp of 1 on every component, across the series' range and
+    /// beyond it (the fallback); the control, the same series cut after the
+    /// `x⁴` term, misses the bound near the range's end.
+    #[test]
+    fn series_exponential_matches_from_scaled_axis() {
+        let worst = |exp: &dyn Fn(&Vector3<f64>) -> UnitQuaternion<f64>| {
+            let mut worst: f64 = 0.0;
+            for k in 0..4000 {
+                let t = f64::from(k) / 4000.0;
+                let dir = Vector3::new((7.1 * t).sin(), (3.3 * t).cos(), (1.0 + t).ln() - 0.3).normalize();
+                let theta = dir * (0.2 * t);
+                let (a, b) = (exp(&theta), UnitQuaternion::from_scaled_axis(theta));
+                worst = worst.max((a.coords - b.coords).amax());
+            }
+            worst
+        };
+        let ours = worst(&exp_small);
+        assert!(ours <= 2.0 * f64::EPSILON, "{ours:e}");
+        let short = worst(&|theta: &Vector3<f64>| {
+            let t2 = theta.norm_squared();
+            if t2 >= EXP_SERIES_MAX_ANGLE * EXP_SERIES_MAX_ANGLE {
+                return UnitQuaternion::from_scaled_axis(*theta);
+            }
+            let x2 = 0.25 * t2;
+            let cos = 1.0 + x2 * (EXP_COS_SERIES[0] + x2 * EXP_COS_SERIES[1]);
+            let sinc = 1.0 + x2 * (EXP_SINC_SERIES[0] + x2 * EXP_SINC_SERIES[1]);
+            let v = theta * (0.5 * sinc);
+            UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(cos, v.x, v.y, v.z))
+        });
+        assert!(short > 1e3 * f64::EPSILON, "{short:e}");
+    }
 
-    /// Unit norm over 10⁶ steps of the attitude propagation `predict` uses,
-    /// with a tumbling rate; and a control: the textbook first-order update
-    /// `q ← q + ½ h q ⊗ [0, ω]` without renormalization leaves the unit sphere.
+    /// The predict compiled for the CPU's widest instruction set (pulp's
+    /// dispatch) gives the portable build's state and `P⁺` bit for bit over
+    /// a run with a tumbling rate, and both refuse the same overflow.
+    #[test]
+    fn dispatched_predict_is_bit_identical_to_portable() {
+        let mut a = filter();
+        let l = Mat15::from_fn(|i, j| if i >= j { ((i * 7 + j * 3) as f64 * 0.37).sin() } else { 0.0 });
+        a.p = Covariance::new(l * l.transpose() + Mat15::identity() * 1e-3);
+        let mut b = a.clone();
+        let bits = |f: &Eskf| -> Vec<u64> {
+            let x = f.state();
+            let nominal = [x.p, x.v, x.b_a, x.b_g].into_iter().flat_map(|v| [v.x, v.y, v.z]);
+            nominal.chain(x.q.coords.iter().copied()).chain(f.covariance().iter().copied()).map(f64::to_bits).collect()
+        };
+        for k in 0..500 {
+            let t = f64::from(k) * 0.01;
+            let fi = Vector3::new(0.3 * (0.7 * t).sin(), -0.2, -9.7 + 0.1 * t.cos());
+            let wi = Vector3::new(0.4 * (1.1 * t).cos(), -0.5 * (0.3 * t).sin(), 0.11);
+            a.predict(&fi, &wi).unwrap();
+            b.predict_here(&fi, &wi).unwrap();
+        }
+        assert!(bits(&a) == bits(&b));
+        let huge = Vector3::new(1e300, 0.0, 0.0);
+        assert!(matches!(a.predict(&huge, &Vector3::zeros()), Err(EskfError::Invalid(_))));
+        assert!(matches!(b.predict_here(&huge, &Vector3::zeros()), Err(EskfError::Invalid(_))));
+        assert!(bits(&a) == bits(&b));
+    }
+
     #[test]
     fn quaternion_stays_unit_over_a_million_steps() {
         let mut q = UnitQuaternion::from_euler_angles(0.1, -0.05, 0.7);
@@ -919,7 +1095,7 @@ mod tests {
             f.predict(&Vector3::new(0.0, 0.0, -9.81), &w).unwrap();
             // Keep P bounded so the run measures the quaternion, not P's growth.
             if k % 1000 == 0 {
-                f.p = p0();
+                f.p = Covariance::new(p0());
                 f.x.p = Vector3::zeros();
                 f.x.v = Vector3::zeros();
             }
