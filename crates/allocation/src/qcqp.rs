@@ -51,7 +51,27 @@ const MAX_CON: usize = MAX_LIN + MAX_THRUSTERS + 7;
 /// full power, so the limit is never exceeded on its account.
 pub(crate) const POWER_EPS: f64 = 1e-3;
 const MAX_ITER: u32 = 80;
+/// The fraction-to-the-boundary rule: a step goes `τ` of the way to where a
+/// slack or multiplier would reach zero, `τ = 1 − μ/(1 + max c_j)` within
+/// `[STEP_FRACTION, STEP_FRACTION_MAX]`, so that `τ → 1` as `μ → 0` and the
+/// last iterations are not held to a 100-fold fall of `μ` each (Nocedal &
+/// Wright §19.2); the upper bound keeps every slack far enough from zero that
+/// the `λ/w` ratios of the Newton matrix stay representable.
 const STEP_FRACTION: f64 = 0.99;
+/// See [`STEP_FRACTION`].
+const STEP_FRACTION_MAX: f64 = 0.999;
+/// The starting point's slack of the smaller of `s⁺_j`, `s⁻_j` (the other is
+/// that plus the unmet demand at the starting forces), its least slack `w_k`
+/// of a constraint (one the starting forces touch or, being an infeasible
+/// start, violate) and its complementarity `λ_k w_k` per unit of
+/// `1 + max c_j`. Every `λ_k w_k` starts equal (a centred start), `λ_k` from
+/// `w_k`; for the demand rows `λ⁺_j + λ⁻_j = 2c_j` is kept by splitting `2c_j`
+/// in inverse proportion to `w⁺_j`, `w⁻_j`.
+const START_SLACK: f64 = 1.0;
+/// See [`START_SLACK`].
+const START_W_MIN: f64 = 1e-3;
+/// See [`START_SLACK`].
+const START_MU: f64 = 1e-2;
 /// Stop when the constraint residuals are below this, and the stationarity
 /// residual and the average complementarity below this times `1 + max c_j`.
 const TOL: f64 = 1e-10;
@@ -444,7 +464,7 @@ impl Qcqp {
             coef[kp] = 0.0;
             coef[km] = 0.0;
             // Δλ⁺ = Δν, Δλ⁻ = −Δν: the iteration keeps λ⁺ + λ⁻ = 2c (its s⁺
-            // row), exactly from the start and to rounding after.
+            // row), to rounding from the start on.
             rho[j] = rp[km] - rp[kp] - rc[km] / lam[km] + rc[kp] / lam[kp];
         }
         if let Some(k) = lay.power {
@@ -595,22 +615,24 @@ impl Qcqp {
         x.f[..self.n].copy_from_slice(&f0[..self.n]);
         let loc = self.local(&x);
         for j in 0..3 {
-            x.s[j] = (self.b[j] - loc.produced[j]).max(0.0) + 1.0;
+            x.s[j] = (self.b[j] - loc.produced[j]).max(0.0) + START_SLACK;
         }
-        let loc = self.local(&x);
+        let c_scale = 1.0 + self.c.amax();
         let mut w = [0.0; MAX_CON];
         let mut lam = [0.0; MAX_CON];
         let mut g = [0.0; MAX_CON];
         self.values(&lay, &x, &loc, &mut g);
+        let mu0 = START_MU * c_scale;
         for k in 0..m {
-            w[k] = (-g[k]).max(0.1);
-            lam[k] = 1.0;
+            w[k] = (-g[k]).max(START_W_MIN);
+            lam[k] = mu0 / w[k];
         }
         for j in 0..3 {
-            lam[lay.sp + 2 * j] = self.c[j];
-            lam[lay.sp + 2 * j + 1] = self.c[j];
+            let (kp, km) = (lay.sp + 2 * j, lay.sp + 2 * j + 1);
+            let (wp, wm) = (w[kp], w[km]);
+            lam[kp] = 2.0 * self.c[j] * wm / (wp + wm);
+            lam[km] = 2.0 * self.c[j] * wp / (wp + wm);
         }
-        let c_scale = 1.0 + self.c.amax();
         let mut best: Option<(f64, QcqpSolution)> = None;
         let mut rp = [0.0; MAX_CON];
         for it in 0..MAX_ITER {
@@ -681,7 +703,8 @@ impl Qcqp {
             }
             let (mut dw, mut dl) = ([0.0; MAX_CON], [0.0; MAX_CON]);
             let Some(dx) = direction(&rc, &mut dw, &mut dl) else { break };
-            let alpha = (STEP_FRACTION * max_step(&dw, &dl)).min(1.0);
+            let tau = (1.0 - mu / c_scale).clamp(STEP_FRACTION, STEP_FRACTION_MAX);
+            let alpha = (tau * max_step(&dw, &dl)).min(1.0);
             for i in 0..self.n {
                 x.f[i] += dx.f[i] * alpha;
             }
