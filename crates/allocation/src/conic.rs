@@ -12,6 +12,10 @@ use clarabel::solver::{
 use keel_models::thruster::{ThrusterKind, ThrusterLayout};
 use nalgebra::{DMatrix, Vector2, Vector3};
 
+/// A conic solve's scaled forces per thruster, the multipliers of the three
+/// demand rows and the iterations.
+type ConicSolution = ([Vector2<f64>; MAX_THRUSTERS], Vector3<f64>, u32);
+
 /// Gap and feasibility tolerance of the clarabel reference solve (its
 /// defaults are 1e-8; tighter, because the L1 term dominates the objective).
 const CONIC_TOL: f64 = 1e-10;
@@ -129,10 +133,7 @@ impl Conic {
 
     /// Solves for the scaled demand `b`: the scaled forces per thruster, the
     /// multipliers of the three demand rows and the iterations.
-    pub fn solve(
-        &mut self,
-        b: &Vector3<f64>,
-    ) -> Result<([Vector2<f64>; MAX_THRUSTERS], Vector3<f64>, u32), AllocationError> {
+    pub fn solve(&mut self, b: &Vector3<f64>) -> Result<ConicSolution, AllocationError> {
         self.b[..3].copy_from_slice(b.as_slice());
         self.solver.update_b(&self.b).map_err(|e| AllocationError::Solver(e.to_string()))?;
         self.solver.solve();
