@@ -29,6 +29,12 @@ pub struct ThrusterDrive<A: Allocator> {
     actual: [(f64, f64); MAX_THRUSTERS],
     /// Force magnitude the allocator last asked of each thruster (N).
     commanded: [f64; MAX_THRUSTERS],
+    /// The allocator's [`failed`](Allocator::failed) flags, copied at
+    /// construction and after each accepted [`fail`](Self::fail) or
+    /// [`restore`](Self::restore) (the drive owns the allocator, so nothing
+    /// else changes them): [`apply`](Self::apply) reads them without a call
+    /// into the allocator.
+    failed: [bool; MAX_THRUSTERS],
     /// The allocator's output buffer, reused every sample.
     out: AzimuthCommands,
 }
@@ -58,6 +64,8 @@ impl<A: Allocator> ThrusterDrive<A> {
             *m = t.force_map();
             *k = t.k();
         }
+        let mut failed = [false; MAX_THRUSTERS];
+        failed[..len].copy_from_slice(allocator.failed());
         Ok(Self {
             layout,
             allocator,
@@ -66,6 +74,7 @@ impl<A: Allocator> ThrusterDrive<A> {
             ks,
             actual: [(0.0, 0.0); MAX_THRUSTERS],
             commanded: [0.0; MAX_THRUSTERS],
+            failed,
             out: AzimuthCommands::zeros(len),
         })
     }
@@ -97,6 +106,7 @@ impl<A: Allocator> ThrusterDrive<A> {
     /// As [`Allocator::fail`]; the drive is then unchanged.
     pub fn fail(&mut self, index: usize) -> Result<(), AllocationError> {
         self.allocator.fail(index)?;
+        self.failed[index] = true;
         self.actual[index].0 = 0.0;
         Ok(())
     }
@@ -107,7 +117,9 @@ impl<A: Allocator> ThrusterDrive<A> {
     /// # Errors
     /// As [`Allocator::restore`]; the drive is then unchanged.
     pub fn restore(&mut self, index: usize) -> Result<(), AllocationError> {
-        self.allocator.restore(index)
+        self.allocator.restore(index)?;
+        self.failed[index] = false;
+        Ok(())
     }
 
     /// Allocates `tau3` (N, N, N·m), steps every working thruster's actuator
@@ -120,22 +132,26 @@ impl<A: Allocator> ThrusterDrive<A> {
     /// [`AllocationError::Thruster`] for a non-positive `dt`.
     pub fn apply(&mut self, tau3: &Vector3<f64>, dt: f64) -> Result<Vector6<f64>, AllocationError> {
         self.allocator.allocate_into(tau3, &mut self.out)?;
-        let failed = self.allocator.failed();
         let mut tau6 = Vector6::zeros();
         let out = &self.out;
-        for (i, (&(n, _), dir)) in out.as_slice().iter().zip(out.directions()).enumerate() {
-            let act = &mut self.actuators[i];
-            if failed[i] {
-                self.commanded[i] = 0.0;
-                self.actual[i] = (0.0, act.alpha());
+        // One pass over the thrusters' parallel arrays, zipped rather than
+        // indexed, so the loop carries no bounds checks.
+        let commands = out.as_slice().iter().zip(out.directions());
+        let state = self.actuators.iter_mut().zip(self.actual.iter_mut()).zip(self.commanded.iter_mut());
+        let data = self.ks.iter().zip(&self.force_maps).zip(&self.failed);
+        for (((&(n, _), dir), ((act, actual), commanded)), ((&k, force_map), &failed)) in commands.zip(state).zip(data)
+        {
+            if failed {
+                *commanded = 0.0;
+                *actual = (0.0, act.alpha());
                 continue;
             }
             // |F| = K n², without a second square root.
-            self.commanded[i] = self.ks[i] * n * n;
+            *commanded = k * n * n;
             // The allocator's direction: an azimuth that reaches its command
             // takes F/|F| instead of evaluating cos α, sin α.
-            self.actual[i] = act.step_toward(n, dir, dt)?;
-            tau6 += self.force_maps[i] * act.horizontal_force();
+            *actual = act.step_toward(n, dir, dt)?;
+            tau6 += force_map * act.horizontal_force();
         }
         Ok(tau6)
     }
@@ -159,7 +175,7 @@ impl<A: Allocator> ThrusterDrive<A> {
 
     /// Whether each thruster is out of service.
     pub fn failed(&self) -> &[bool] {
-        self.allocator.failed()
+        &self.failed[..self.len()]
     }
 }
 

@@ -41,6 +41,7 @@ impl AzimuthCommands {
     }
 
     /// `(n_i, α_i)` per thruster, ready for `ThrusterLayout::generalized_force`.
+    #[inline]
     pub fn as_slice(&self) -> &[(f64, f64)] {
         &self.commands[..self.len]
     }
@@ -48,11 +49,13 @@ impl AzimuthCommands {
     /// The command angle `α_i` per thruster as a [`Direction`], for
     /// `ThrusterActuator::step_toward`: its angle is `as_slice()[i].1` and its
     /// unit vector, for an azimuth with a non-zero force, is `F_i/|F_i|`.
+    #[inline]
     pub fn directions(&self) -> &[Direction] {
         &self.directions[..self.len]
     }
 
     /// The horizontal force `(F_x, F_y)` (N) per thruster.
+    #[inline]
     pub fn forces(&self) -> &[Vector2<f64>] {
         &self.forces[..self.len]
     }
