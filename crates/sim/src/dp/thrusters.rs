@@ -82,7 +82,19 @@ impl ThrusterDp {
                 self.tau3 = self.pid.update(&eta3, &nu3, &self.eta_d, &self.eta_d_dot)?;
                 self.tau6 = self.drive.apply(&self.tau3, h)?;
                 let (rig, current, tau6) = (&self.rig, &self.current_n, &self.tau6);
-                self.x = try_step(self.method, |_, s| rig.state_derivative(s, tau6, current), t, &self.x, h)?;
+                // The rig's refusal is kept aside rather than carried in the
+                // step's result: a result whose error holds numbers made the
+                // new state share stack slots with it, a round trip through
+                // memory every step.
+                let mut refused = None;
+                let deriv = |_, s: &_| rig.state_derivative(s, tau6, current).map_err(|e| refused = Some(e));
+                let x = try_step(self.method, deriv, t, &self.x, h);
+                if let Some(e) = refused {
+                    return Err(e.into());
+                }
+                if let Ok(x) = x {
+                    self.x = x;
+                }
             }
             Some(w) => {
                 // Environment, sensors and the observer's estimate; the PID
