@@ -1,5 +1,6 @@
 //! The 3-D ESKF: `eskf_predict` is one IMU sample (100 Hz) through the
-//! strapdown mechanization and the block-sparse covariance propagation;
+//! strapdown mechanization and the block-sparse covariance propagation, from
+//! a steady-state filter restarted every 1 000 samples;
 //! `eskf_update` is one GNSS position fix (Joseph update, injection, reset),
 //! timed on a fresh copy of a filter in steady state (the copy is not timed).
 #![allow(clippy::unwrap_used, missing_docs)]
@@ -43,11 +44,20 @@ fn imu_w(t: f64) -> Vector3<f64> {
 fn bench(c: &mut Criterion) {
     let n = 1000;
     let imu: Vec<_> = (0..n).map(|k| (imu_f(k as f64 * 0.01), imu_w(k as f64 * 0.01))).collect();
-    let mut f = filter();
+    // Every n samples (10 s) the filter restarts from the same steady-state
+    // copy, so the timed work is the same however long criterion runs: left
+    // to predict alone for millions of samples, P grows without bound and
+    // the time per sample drifts with the run's length.
+    let f0 = filter();
+    let mut f = f0.clone();
     let mut k = 0usize;
     c.bench_function("eskf_predict", |b| {
         b.iter(|| {
-            let (a, w) = &imu[k % n];
+            if k == n {
+                k = 0;
+                f.clone_from(&f0);
+            }
+            let (a, w) = &imu[k];
             k += 1;
             f.predict(black_box(a), black_box(w)).unwrap();
         })
