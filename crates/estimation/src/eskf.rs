@@ -764,8 +764,7 @@ const EXP_SINC_SERIES: [f64; 4] = [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5_040.0, 1.0 
 /// `cos(x)` and `sin(x)/x`, `x = |θ|/2`, as their Taylor series in `x²` to
 /// the `x⁸` term (Horner form), whose truncation error (`x¹⁰/10!` < 3e-20)
 /// is below half an ulp of 1: no square root, no division and no `sin_cos`
-/// call. Larger
-/// angles take nalgebra's `from_scaled_axis`.
+/// call. Larger angles take nalgebra's `from_scaled_axis`.
 fn exp_small(theta: &Vector3<f64>) -> UnitQuaternion<f64> {
     let t2 = theta.norm_squared();
     if t2 >= EXP_SERIES_MAX_ANGLE * EXP_SERIES_MAX_ANGLE || t2.is_nan() {
