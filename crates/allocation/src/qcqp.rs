@@ -51,6 +51,10 @@ const MAX_CON: usize = MAX_LIN + MAX_THRUSTERS + 7;
 /// full power, so the limit is never exceeded on its account.
 pub(crate) const POWER_EPS: f64 = 1e-3;
 const MAX_ITER: u32 = 80;
+/// How far the iteration's start goes from the caller's start toward the
+/// least-norm forces, as a fraction of the way to the first constraint the
+/// segment meets ([`Qcqp::toward`]).
+const TOWARD: f64 = 0.9;
 /// The fraction-to-the-boundary rule: a step goes `τ` of the way to where a
 /// slack or multiplier would reach zero, `τ = 1 − μ/(1 + max c_j)` within
 /// `[STEP_FRACTION, STEP_FRACTION_MAX]`, so that `τ → 1` as `μ → 0` and the
@@ -168,6 +172,31 @@ struct Local {
     produced: Vector3<f64>,
     /// `Σ π_i φ(f_i)`.
     power_value: f64,
+}
+
+/// The slacks `w_k` and multipliers `λ_k` of the constraints, with their
+/// reciprocals, formed once per iteration so that the two Newton directions,
+/// the matrix and the step-length test multiply rather than divide (about
+/// 180 divisions an iteration otherwise, which dominated its time on a
+/// divider shared by the core's two threads).
+#[derive(Clone, Copy)]
+struct Pairs {
+    w: [f64; MAX_CON],
+    lam: [f64; MAX_CON],
+    /// `1/w_k`.
+    iw: [f64; MAX_CON],
+    /// `1/λ_k`.
+    il: [f64; MAX_CON],
+}
+
+impl Pairs {
+    /// Recomputes the reciprocals of the first `m` pairs.
+    fn refresh(&mut self, m: usize) {
+        for k in 0..m {
+            self.iw[k] = 1.0 / self.w[k];
+            self.il[k] = 1.0 / self.lam[k];
+        }
+    }
 }
 
 /// The factorized Newton matrix (see the module documentation).
@@ -298,33 +327,27 @@ impl Qcqp {
     /// Factorizes the Newton matrix `∇²L + Σ (λ_k/w_k) ∇g_k ∇g_kᵀ` at `x`
     /// (see the module documentation). `None` if a block is not positive
     /// definite (a non-finite iterate).
-    fn factor(
-        &self,
-        lay: &Layout,
-        x: &Primal,
-        loc: &Local,
-        w: &[f64; MAX_CON],
-        lam: &[f64; MAX_CON],
-    ) -> Option<Newton> {
+    fn factor(&self, lay: &Layout, x: &Primal, loc: &Local, pr: &Pairs) -> Option<Newton> {
+        let (lam, iw, il) = (&pr.lam, &pr.iw, &pr.il);
         let mut blocks = [Matrix2::zeros(); MAX_THRUSTERS];
         for i in 0..self.n {
             blocks[i] = Matrix2::identity() * self.p[i];
             if let Some(t) = self.disc[i] {
                 let k = lay.disc[i];
                 let g = loc.disc_grad[i];
-                blocks[i] += Matrix2::identity() * (lam[k] / t) + (g * g.transpose()) * (lam[k] / w[k]);
+                blocks[i] += Matrix2::identity() * (lam[k] / t) + (g * g.transpose()) * (lam[k] * iw[k]);
             }
         }
         for (k, h) in self.lin[..self.n_lin].iter().enumerate() {
-            blocks[h.thruster] += (h.a * h.a.transpose()) * (lam[k] / w[k]);
+            blocks[h.thruster] += (h.a * h.a.transpose()) * (lam[k] * iw[k]);
         }
         let mut einv = Vector4::new(1.0, 1.0, 1.0, 1.0);
         for j in 0..3 {
             let (kp, km) = (lay.sp + 2 * j, lay.sp + 2 * j + 1);
-            einv[j] = w[kp] / lam[kp] + w[km] / lam[km];
+            einv[j] = pr.w[kp] * il[kp] + pr.w[km] * il[km];
         }
         if let (Some(k), Some((pw, _))) = (lay.power, &self.power) {
-            einv[3] = w[k] / lam[k];
+            einv[3] = pr.w[k] * il[k];
             for i in 0..self.n {
                 if pw[i] != 0.0 {
                     blocks[i] += phi(&x.f[i]).2 * (lam[k] * pw[i]);
@@ -376,27 +399,37 @@ impl Qcqp {
         (df, dm)
     }
 
-    /// The optimum when no constraint binds, in closed form: the weighted
-    /// least-norm forces meeting the demand, `ν = −M⁻¹ b`,
-    /// `f_i = −A_iᵀ ν / p_i`, `M = Σ A_i A_iᵀ / p_i` (one 3 × 3 Cholesky). If
-    /// they lie strictly inside every half-plane, disc and the power limit,
-    /// and `|ν_j| < c_j` (with the margins above), every KKT condition holds
-    /// with zero multipliers on those constraints and zero slack, so this is
-    /// the unique optimum (Boyd & Vandenberghe, *Convex Optimization*,
-    /// §5.5.3). `None` otherwise.
-    pub fn slack_optimum(&self) -> Option<QcqpSolution> {
+    /// The weighted least-norm forces meeting the demand, ignoring every
+    /// inequality: `ν = −M⁻¹ b`, `f_i = −A_iᵀ ν / p_i`,
+    /// `M = Σ A_i A_iᵀ / p_i` (one 3 × 3 Cholesky), returned with `ν`.
+    /// `None` if `M` is not positive definite (fewer than three independent
+    /// columns).
+    fn least_norm(&self) -> Option<([Vector2<f64>; MAX_THRUSTERS], Vector3<f64>)> {
         let mut m = nalgebra::Matrix3::zeros();
         for i in 0..self.n {
             m += self.a[i] * self.a[i].transpose() / self.p[i];
         }
         let nu = -m.cholesky()?.solve(&self.b);
+        let mut f = [Vector2::zeros(); MAX_THRUSTERS];
+        for i in 0..self.n {
+            f[i] = -self.a[i].tr_mul(&nu) / self.p[i];
+        }
+        Some((f, nu))
+    }
+
+    /// The optimum when no constraint binds, in closed form: the
+    /// [least-norm forces](Self::least_norm) `f` with their multipliers `nu`.
+    /// If they lie strictly inside every half-plane, disc and the power
+    /// limit, and `|ν_j| < c_j` (with the margins above), every KKT condition
+    /// holds with zero multipliers on those constraints and zero slack, so
+    /// this is the unique optimum (Boyd & Vandenberghe, *Convex
+    /// Optimization*, §5.5.3). `None` otherwise.
+    fn slack_optimum(&self, f: [Vector2<f64>; MAX_THRUSTERS], nu: Vector3<f64>) -> Option<QcqpSolution> {
         if !(0..3).all(|j| nu[j].abs() < (1.0 - SLACK_MARGIN) * self.c[j]) {
             return None;
         }
-        let mut f = [Vector2::zeros(); MAX_THRUSTERS];
         let mut produced = Vector3::zeros();
         for i in 0..self.n {
-            f[i] = -self.a[i].tr_mul(&nu) / self.p[i];
             produced += self.a[i] * f[i];
             if let Some(t) = self.disc[i] {
                 // Also false for a non-finite force.
@@ -438,13 +471,13 @@ impl Qcqp {
         nt: &Newton,
         rd: &Primal,
         rp: &[f64; MAX_CON],
-        w: &[f64; MAX_CON],
-        lam: &[f64; MAX_CON],
+        pr: &Pairs,
         rc: &[f64; MAX_CON],
         dw: &mut [f64; MAX_CON],
         dl: &mut [f64; MAX_CON],
     ) -> Option<Primal> {
         let m = lay.m;
+        let (w, lam, iw, il) = (&pr.w, &pr.lam, &pr.iw, &pr.il);
         let mut coef = [0.0; MAX_CON];
         let mut jd = [0.0; MAX_CON];
         // The constraints on one thruster are eliminated through
@@ -456,7 +489,7 @@ impl Qcqp {
             rhs.f[i] = -rd.f[i];
         }
         for k in 0..m {
-            coef[k] = -(lam[k] * rp[k] - rc[k]) / w[k];
+            coef[k] = (rc[k] - lam[k] * rp[k]) * iw[k];
         }
         let mut rho = Vector4::zeros();
         for j in 0..3 {
@@ -465,11 +498,11 @@ impl Qcqp {
             coef[km] = 0.0;
             // Δλ⁺ = Δν, Δλ⁻ = −Δν: the iteration keeps λ⁺ + λ⁻ = 2c (its s⁺
             // row), to rounding from the start on.
-            rho[j] = rp[km] - rp[kp] - rc[km] / lam[km] + rc[kp] / lam[kp];
+            rho[j] = rp[km] - rp[kp] - rc[km] * il[km] + rc[kp] * il[kp];
         }
         if let Some(k) = lay.power {
             coef[k] = 0.0;
-            rho[3] = -rp[k] + rc[k] / lam[k];
+            rho[3] = -rp[k] + rc[k] * il[k];
         }
         self.add_jt(lay, loc, &coef, &mut rhs);
         let (df, dm) = self.newton_solve(nt, &rhs.f, &rho);
@@ -485,11 +518,11 @@ impl Qcqp {
             dl[kp] = dm[j];
             dl[km] = -dm[j];
             if lam[kp] * w[km] >= lam[km] * w[kp] {
-                dw[kp] = (-rc[kp] - w[kp] * dl[kp]) / lam[kp];
+                dw[kp] = -(rc[kp] + w[kp] * dl[kp]) * il[kp];
                 dx.s[j] = dw[kp] + rp[kp];
                 dw[km] = -rp[km] + ay[j] + dx.s[j];
             } else {
-                dw[km] = (-rc[km] - w[km] * dl[km]) / lam[km];
+                dw[km] = -(rc[km] + w[km] * dl[km]) * il[km];
                 dx.s[j] = dw[km] + rp[km] - ay[j];
                 dw[kp] = -rp[kp] + dx.s[j];
             }
@@ -497,13 +530,13 @@ impl Qcqp {
         self.jv(lay, loc, &dx, &mut jd);
         for k in 0..lay.sp {
             dw[k] = -rp[k] - jd[k];
-            dl[k] = (-rc[k] - lam[k] * dw[k]) / w[k];
+            dl[k] = -(rc[k] + lam[k] * dw[k]) * iw[k];
         }
         if let Some(k) = lay.power {
             dl[k] = dm[3];
-            dw[k] = if lam[k] >= w[k] { (-rc[k] - w[k] * dl[k]) / lam[k] } else { -rp[k] - jd[k] };
+            dw[k] = if lam[k] >= w[k] { -(rc[k] + w[k] * dl[k]) * il[k] } else { -rp[k] - jd[k] };
         }
-        self.refine_active(lay, loc, x, rd, &dx, &dm, lam, w, rc, dw, dl);
+        self.refine_active(lay, loc, x, rd, &dx, &dm, pr, rc, dw, dl);
         let finite =
             dx.f[..self.n].iter().all(|v| v.x.is_finite() && v.y.is_finite()) && dx.s.iter().all(|v| v.is_finite());
         finite.then_some(dx)
@@ -525,12 +558,12 @@ impl Qcqp {
         rd: &Primal,
         dx: &Primal,
         dm: &Vector4<f64>,
-        lam: &[f64; MAX_CON],
-        w: &[f64; MAX_CON],
+        pr: &Pairs,
         rc: &[f64; MAX_CON],
         dw: &mut [f64; MAX_CON],
         dl: &mut [f64; MAX_CON],
     ) {
+        let (w, lam, il) = (&pr.w, &pr.lam, &pr.il);
         let mut r = [Vector2::zeros(); MAX_THRUSTERS];
         let mut act = [[usize::MAX; 2]; MAX_THRUSTERS];
         let mut grads = [[Vector2::zeros(); 2]; MAX_THRUSTERS];
@@ -593,18 +626,94 @@ impl Qcqp {
             if let Some(v) = solved {
                 for (q, &k) in act[i][..na[i]].iter().enumerate() {
                     dl[k] = v[q];
-                    dw[k] = (-rc[k] - w[k] * dl[k]) / lam[k];
+                    dw[k] = -(rc[k] + w[k] * dl[k]) * il[k];
                 }
             }
         }
     }
 
     /// Solves: the closed-form [`slack_optimum`](Self::slack_optimum) when it
-    /// holds, otherwise the interior-point iteration from the start `f0`
-    /// (forces; the slacks are set here). `None` if the iteration meets a
+    /// holds, otherwise the interior-point iteration from `f0` (forces) moved
+    /// [`toward`](Self::toward) the least-norm forces (the slacks are set
+    /// there). `None` if the iteration meets a
     /// non-finite number or reaches its cap without a point within [`LOOSE`].
     pub fn solve(&self, f0: &[Vector2<f64>; MAX_THRUSTERS]) -> Option<QcqpSolution> {
-        self.slack_optimum().or_else(|| self.solve_iterative(f0))
+        let least_norm = self.least_norm();
+        if let Some((f, nu)) = least_norm
+            && let Some(sol) = self.slack_optimum(f, nu)
+        {
+            return Some(sol);
+        }
+        let start = least_norm.map_or(*f0, |(f, _)| self.toward(f0, &f));
+        self.solve_iterative(&start)
+    }
+
+    /// The iteration's starting forces: from `z` (the caller's start, inside
+    /// every constraint it can be) toward the least-norm forces `target`,
+    /// each thruster as far as [`TOWARD`] of the way to the first of its
+    /// half-planes and disc that the segment meets, then all of them back
+    /// along their segments until the power is within its cap (bisection).
+    /// A saturating demand's least-norm forces point where its optimum
+    /// lies; starting part of the way there rather than at the slowest
+    /// thrust took its iterations on `alloc_rate_aware` from 15 to 12. `z`
+    /// itself if `target` is not finite.
+    fn toward(
+        &self,
+        z: &[Vector2<f64>; MAX_THRUSTERS],
+        target: &[Vector2<f64>; MAX_THRUSTERS],
+    ) -> [Vector2<f64>; MAX_THRUSTERS] {
+        if !target[..self.n].iter().all(|t| t.x.is_finite() && t.y.is_finite()) {
+            return *z;
+        }
+        let mut d = [Vector2::zeros(); MAX_THRUSTERS];
+        let mut s = [1.0f64; MAX_THRUSTERS];
+        for i in 0..self.n {
+            d[i] = target[i] - z[i];
+        }
+        for h in &self.lin[..self.n_lin] {
+            let i = h.thruster;
+            let rate = h.a.dot(&d[i]);
+            if rate > 0.0 {
+                // A half-plane `z` already violates stops the thruster at `z`.
+                s[i] = s[i].min((TOWARD * (h.r - h.a.dot(&z[i])) / rate).max(0.0));
+            }
+        }
+        for i in 0..self.n {
+            let Some(t) = self.disc[i] else { continue };
+            // |z + σ d|² = t²: the positive root, if z is inside.
+            let (a, b, c) = (d[i].norm_squared(), z[i].dot(&d[i]), z[i].norm_squared() - t * t);
+            if a > 0.0 {
+                let root = (-b + (b * b - a * c).max(0.0).sqrt()) / a;
+                s[i] = if c < 0.0 { s[i].min(TOWARD * root) } else { 0.0 };
+            }
+        }
+        let at = |u: f64| -> [Vector2<f64>; MAX_THRUSTERS] {
+            let mut f = *z;
+            for i in 0..self.n {
+                f[i] += d[i] * (s[i] * u);
+            }
+            f
+        };
+        let Some((w, cap)) = &self.power else { return at(1.0) };
+        let power = |f: &[Vector2<f64>; MAX_THRUSTERS]| -> f64 {
+            (0..self.n).filter(|&i| w[i] != 0.0).map(|i| w[i] * phi(&f[i]).0).sum()
+        };
+        let full = at(1.0);
+        if power(&full) <= *cap {
+            return full;
+        }
+        // The power is convex along the segments and within its cap at z:
+        // the forces within it are those up to one u.
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..12 {
+            let mid = 0.5 * (lo + hi);
+            if power(&at(mid)) <= *cap {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        at(TOWARD * lo)
     }
 
     /// [`solve`](Self::solve) by the iteration alone.
@@ -618,20 +727,19 @@ impl Qcqp {
             x.s[j] = (self.b[j] - loc.produced[j]).max(0.0) + START_SLACK;
         }
         let c_scale = 1.0 + self.c.amax();
-        let mut w = [0.0; MAX_CON];
-        let mut lam = [0.0; MAX_CON];
+        let mut pr = Pairs { w: [0.0; MAX_CON], lam: [0.0; MAX_CON], iw: [0.0; MAX_CON], il: [0.0; MAX_CON] };
         let mut g = [0.0; MAX_CON];
         self.values(&lay, &x, &loc, &mut g);
         let mu0 = START_MU * c_scale;
         for k in 0..m {
-            w[k] = (-g[k]).max(START_W_MIN);
-            lam[k] = mu0 / w[k];
+            pr.w[k] = (-g[k]).max(START_W_MIN);
+            pr.lam[k] = mu0 / pr.w[k];
         }
         for j in 0..3 {
             let (kp, km) = (lay.sp + 2 * j, lay.sp + 2 * j + 1);
-            let (wp, wm) = (w[kp], w[km]);
-            lam[kp] = 2.0 * self.c[j] * wm / (wp + wm);
-            lam[km] = 2.0 * self.c[j] * wp / (wp + wm);
+            let (wp, wm) = (pr.w[kp], pr.w[km]);
+            pr.lam[kp] = 2.0 * self.c[j] * wm / (wp + wm);
+            pr.lam[km] = 2.0 * self.c[j] * wp / (wp + wm);
         }
         let mut best: Option<(f64, QcqpSolution)> = None;
         let mut rp = [0.0; MAX_CON];
@@ -639,6 +747,8 @@ impl Qcqp {
             let loc = self.local(&x);
             // Residuals: constraints and stationarity of the Lagrangian.
             self.values(&lay, &x, &loc, &mut g);
+            pr.refresh(m);
+            let (w, lam) = (&pr.w, &pr.lam);
             for k in 0..m {
                 rp[k] = g[k] + w[k];
             }
@@ -647,7 +757,7 @@ impl Qcqp {
                 rd.f[i] = self.p[i] * x.f[i] + self.a[i].tr_mul(&self.c);
             }
             rd.s = self.c * 2.0;
-            self.add_jt(&lay, &loc, &lam, &mut rd);
+            self.add_jt(&lay, &loc, lam, &mut rd);
             let rd_max = rd.f[..self.n].iter().fold(rd.s.amax(), |a, v| a.max(v.amax()));
             let mu = (0..m).map(|k| w[k] * lam[k]).sum::<f64>() / m as f64;
             let rp_max = rp[..m].iter().fold(0.0, |a: f64, r| a.max(r.abs()));
@@ -671,21 +781,19 @@ impl Qcqp {
             if best.as_ref().is_none_or(|b: &(f64, QcqpSolution)| merit < b.0) {
                 best = Some((merit, finish(it)));
             }
-            let Some(nt) = self.factor(&lay, &x, &loc, &w, &lam) else { break };
+            let Some(nt) = self.factor(&lay, &x, &loc, &pr) else { break };
             let direction = |rc: &[f64; MAX_CON], dw: &mut [f64; MAX_CON], dl: &mut [f64; MAX_CON]| {
-                self.direction(&lay, &loc, &x, &nt, &rd, &rp, &w, &lam, rc, dw, dl)
+                self.direction(&lay, &loc, &x, &nt, &rd, &rp, &pr, rc, dw, dl)
             };
+            // The largest step keeping every w and λ non-negative, capped at
+            // 1/STEP_FRACTION: the reciprocal of the largest fall per unit
+            // step, −Δw_k/w_k or −Δλ_k/λ_k (one division, not 2m).
             let max_step = |dw: &[f64; MAX_CON], dl: &[f64; MAX_CON]| -> f64 {
-                let mut a: f64 = 1.0 / STEP_FRACTION;
+                let mut fall: f64 = STEP_FRACTION;
                 for k in 0..m {
-                    if dw[k] < 0.0 {
-                        a = a.min(-w[k] / dw[k]);
-                    }
-                    if dl[k] < 0.0 {
-                        a = a.min(-lam[k] / dl[k]);
-                    }
+                    fall = fall.max(-dw[k] * pr.iw[k]).max(-dl[k] * pr.il[k]);
                 }
-                a
+                1.0 / fall
             };
             let mut rc = [0.0; MAX_CON];
             for k in 0..m {
@@ -710,8 +818,8 @@ impl Qcqp {
             }
             x.s += dx.s * alpha;
             for k in 0..m {
-                w[k] += alpha * dw[k];
-                lam[k] += alpha * dl[k];
+                pr.w[k] += alpha * dw[k];
+                pr.lam[k] += alpha * dl[k];
             }
         }
         best.filter(|b| b.0 <= LOOSE).map(|b| b.1)
@@ -787,6 +895,41 @@ mod tests {
         g
     }
 
+    /// The iteration's start moved toward the least-norm forces keeps every
+    /// constraint the caller's start holds strictly: from zero forces toward
+    /// random targets up to three times the discs' radii, every half-plane,
+    /// disc and the power hold at the start, and the start has moved. Control:
+    /// the targets themselves break some constraint in most cases.
+    #[test]
+    fn the_start_toward_the_least_norm_forces_stays_inside() {
+        let mut rng = StdRng::seed_from_u64(12);
+        let (mut moved, mut targets_outside) = (0, 0);
+        for _ in 0..500 {
+            let q = problem(&mut rng);
+            let lay = q.layout();
+            let z = [Vector2::zeros(); MAX_THRUSTERS];
+            let mut target = [Vector2::zeros(); MAX_THRUSTERS];
+            for t in &mut target[..4] {
+                *t = Vector2::new(rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0));
+            }
+            let inside = |f: &[Vector2<f64>; MAX_THRUSTERS]| {
+                let mut x = Primal::zeros();
+                x.f = *f;
+                let mut g = [0.0; MAX_CON];
+                q.values(&lay, &x, &q.local(&x), &mut g);
+                // Half-planes, discs and the power (not the demand rows).
+                (0..lay.sp).chain(lay.power).all(|k| g[k] < 0.0)
+            };
+            assert!(inside(&z));
+            let start = q.toward(&z, &target);
+            assert!(inside(&start), "start {start:?} toward {target:?}");
+            moved += usize::from(start[..4].iter().any(|f| f.norm() > 1e-3));
+            targets_outside += usize::from(!inside(&target));
+        }
+        assert!(moved > 400, "the start moved in {moved} of 500 cases");
+        assert!(targets_outside > 400, "the targets broke a constraint in {targets_outside} of 500 cases");
+    }
+
     /// The block-wise Newton direction (2 × 2 per thruster, 4 × 4
     /// capacitance, the near-active multipliers refined) equals the direction
     /// from the dense Newton matrix `∇²L + Σ (λ/w) ∇g ∇gᵀ` assembled from the
@@ -836,9 +979,11 @@ mod tests {
             }
             rd.s = q.c * 2.0;
             q.add_jt(&lay, &loc, &lam, &mut rd);
-            let nt = q.factor(&lay, &x, &loc, &w, &lam).unwrap();
+            let mut pr = Pairs { w, lam, iw: [0.0; MAX_CON], il: [0.0; MAX_CON] };
+            pr.refresh(m);
+            let nt = q.factor(&lay, &x, &loc, &pr).unwrap();
             let (mut dw, mut dl) = ([0.0; MAX_CON], [0.0; MAX_CON]);
-            let dx = q.direction(&lay, &loc, &x, &nt, &rd, &rp, &w, &lam, &rc, &mut dw, &mut dl).unwrap();
+            let dx = q.direction(&lay, &loc, &x, &nt, &rd, &rp, &pr, &rc, &mut dw, &mut dl).unwrap();
 
             // Dense reference.
             let dense = |with_power: bool| {
