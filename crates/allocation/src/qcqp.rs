@@ -49,7 +49,7 @@ const MAX_CON: usize = MAX_LIN + MAX_THRUSTERS + 7;
 /// Smoothing of `|f|^{3/2}` at zero force (per unit of `F_max`): the power
 /// model overstates a thruster's power by at most `ε^{3/2}` = 3e-5 of its
 /// full power, so the limit is never exceeded on its account.
-pub(crate) const POWER_EPS: f64 = 1e-3;
+const POWER_EPS: f64 = 1e-3;
 const MAX_ITER: u32 = 80;
 /// How far the iteration's start goes from the caller's start toward the
 /// least-norm forces, as a fraction of the way to the first constraint the
@@ -207,6 +207,12 @@ struct Newton {
     v: [Matrix2x4<f64>; MAX_THRUSTERS],
     /// Cholesky factor of the capacitance matrix.
     cap: nalgebra::Cholesky<f64, nalgebra::Const<4>>,
+}
+
+/// `φ` of a force of size `t` (per unit of `F_max`): the per-sample
+/// problem's power per unit of full power at that thrust.
+pub(crate) fn power_fraction(t: f64) -> f64 {
+    phi(&Vector2::new(t, 0.0)).0
 }
 
 /// `φ(f) = (|f|² + ε²)^{3/4}`, its gradient and Hessian.

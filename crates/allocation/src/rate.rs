@@ -40,7 +40,7 @@
 use crate::constrained::Constrained;
 use crate::error::check_demand;
 use crate::pinv::{AzimuthCommands, check_weights};
-use crate::qcqp::{HalfPlane, POWER_EPS, Qcqp, QcqpSolution};
+use crate::qcqp::{HalfPlane, Qcqp, QcqpSolution, power_fraction};
 use crate::{AllocationError, MAX_THRUSTERS};
 use keel_math::angle::Direction;
 use keel_math::{Entry, InvalidInput, Reason};
@@ -215,6 +215,10 @@ pub struct RateAware {
     failed: [bool; MAX_THRUSTERS],
     sectors: Vec<Vec<ForbiddenSector>>,
     power: Option<([f64; MAX_THRUSTERS], f64)>,
+    /// Each thruster's power at full thrust, `c_i (F_max,i / k_i)^{3/2}`
+    /// (W), and the largest of them: the power scale of the per-sample
+    /// problem, formed once by [`set_power_limit`](Self::set_power_limit).
+    full_power: ([f64; MAX_THRUSTERS], f64),
     state: [(f64, f64); MAX_THRUSTERS],
     /// The rate-free constrained allocator: the angle targets at low thrust.
     reference: Constrained,
@@ -242,6 +246,7 @@ impl RateAware {
             failed: [false; MAX_THRUSTERS],
             sectors: vec![Vec::new(); layout.len()],
             power: None,
+            full_power: ([0.0; MAX_THRUSTERS], 0.0),
             state: [(0.0, 0.0); MAX_THRUSTERS],
             reference,
             a: [Matrix3x2::zeros(); MAX_THRUSTERS],
@@ -313,7 +318,12 @@ impl RateAware {
         for (slot, m) in c.iter_mut().zip(models) {
             *slot = m.coefficient;
         }
+        let mut full = [0.0; MAX_THRUSTERS];
+        for (i, t) in self.layout.thrusters().iter().enumerate() {
+            full[i] = c[i] * (t.max_thrust() / t.k()).powf(1.5);
+        }
         self.power = Some((c, available));
+        self.full_power = (full, full.iter().copied().fold(0.0, f64::max));
         Ok(())
     }
 
@@ -513,9 +523,7 @@ impl RateAware {
         };
         let mut pw = [0.0; MAX_THRUSTERS];
         let mut p_min = 0.0;
-        let p_ref = self.power.map(|(c, _)| {
-            (0..len).map(|i| c[i] * (thrusters[i].max_thrust() / thrusters[i].k()).powf(1.5)).fold(0.0, f64::max)
-        });
+        let p_ref = self.power.map(|_| self.full_power.1);
         for i in 0..len {
             if self.failed[i] {
                 q.a[i] = Matrix3x2::zeros();
@@ -528,9 +536,9 @@ impl RateAware {
             reach[i] = r;
             let thrust = |n: f64| (k * n * n.abs()).clamp(-fmax, fmax) / fmax;
             let (t_lo, t_hi) = (thrust(r.n_lo), thrust(r.n_hi));
-            if let (Some((c, _)), Some(p_ref)) = (self.power, p_ref) {
-                pw[i] = c[i] * (fmax / k).powf(1.5) / p_ref;
-                p_min += pw[i] * (t_lo * t_lo + POWER_EPS * POWER_EPS).powf(0.75);
+            if let Some(p_ref) = p_ref {
+                pw[i] = self.full_power.0[i] / p_ref;
+                p_min += pw[i] * power_fraction(t_lo);
             }
             if !r.free {
                 // Inside a forbidden sector: the slowest thrust, at the current angle.
