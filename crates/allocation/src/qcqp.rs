@@ -51,6 +51,15 @@ const MAX_CON: usize = MAX_LIN + MAX_THRUSTERS + 7;
 /// full power, so the limit is never exceeded on its account.
 const POWER_EPS: f64 = 1e-3;
 const MAX_ITER: u32 = 80;
+/// The centring guard: when the average complementarity `μ` has fallen
+/// below this fraction of the worst residual (constraint, or stationarity
+/// per unit of `1 + max c_j`, times `1 + max c_j`), the corrector aims at
+/// `σμ` no lower than that fraction of it (and `σ ≤ ½`). Mehrotra's `σ`
+/// alone let `μ` collapse to 1e-14 while a demand row was still 1e-5 off
+/// on a few saturating, power-bound samples, after which the `λ/w` ratios
+/// broke the factorization (2 of 9 000 random samples stalled; none with
+/// the guard, at 0.06 more iterations on average).
+const CENTRAL: f64 = 1e-4;
 /// How far the iteration's start goes from the caller's start toward the
 /// least-norm forces, as a fraction of the way to the first constraint the
 /// segment meets ([`Qcqp::toward`]).
@@ -168,6 +177,8 @@ struct Local {
     disc_grad: [Vector2<f64>; MAX_THRUSTERS],
     /// `π_i ∇φ(f_i)` (the power constraint's gradient, per thruster).
     power_grad: [Vector2<f64>; MAX_THRUSTERS],
+    /// `π_i ∇²φ(f_i)` (its Hessian, per thruster).
+    power_hess: [Matrix2<f64>; MAX_THRUSTERS],
     /// `Σ A_i f_i`.
     produced: Vector3<f64>,
     /// `Σ π_i φ(f_i)`.
@@ -199,8 +210,39 @@ impl Pairs {
     }
 }
 
+/// Scratch of [`Qcqp::direction`], kept across its calls so that it is not
+/// zeroed twice an iteration: every entry it reads it has written first.
+struct Work {
+    /// The multipliers of the gradients summed into the right-hand side.
+    coef: [f64; MAX_CON],
+    /// `∇g_kᵀ Δx`.
+    jd: [f64; MAX_CON],
+    /// Per thruster: the stationarity residual of
+    /// [`refine_active`](Qcqp::refine_active), its near-active constraints
+    /// and their gradients.
+    r: [Vector2<f64>; MAX_THRUSTERS],
+    act: [[usize; 2]; MAX_THRUSTERS],
+    grads: [[Vector2<f64>; 2]; MAX_THRUSTERS],
+}
+
+impl Work {
+    fn new() -> Self {
+        Self {
+            coef: [0.0; MAX_CON],
+            jd: [0.0; MAX_CON],
+            r: [Vector2::zeros(); MAX_THRUSTERS],
+            act: [[usize::MAX; 2]; MAX_THRUSTERS],
+            grads: [[Vector2::zeros(); 2]; MAX_THRUSTERS],
+        }
+    }
+}
+
 /// The factorized Newton matrix (see the module documentation).
 struct Newton {
+    /// `∇²L` per thruster: `p_i I`, the disc's `λ/t I` and the power's
+    /// `λ_P π_i ∇²φ(f_i)` (the Hessian of the Lagrangian, without the
+    /// barrier's rank-one terms).
+    hl: [Matrix2<f64>; MAX_THRUSTERS],
     /// `D_f⁻¹` per thruster.
     dinv: [Matrix2<f64>; MAX_THRUSTERS],
     /// `D_f⁻¹ U_i` per thruster, `U_i = [A_iᵀ | π_i ∇φ_i]`.
@@ -244,13 +286,26 @@ impl Qcqp {
         Layout { disc, sp, power, m }
     }
 
+    /// The derivatives at `x`.
     fn local(&self, x: &Primal) -> Local {
         let mut l = Local {
             disc_grad: [Vector2::zeros(); MAX_THRUSTERS],
             power_grad: [Vector2::zeros(); MAX_THRUSTERS],
+            power_hess: [Matrix2::zeros(); MAX_THRUSTERS],
             produced: Vector3::zeros(),
             power_value: 0.0,
         };
+        self.update_local(x, &mut l);
+        l
+    }
+
+    /// Overwrites `l` (from [`local`](Self::local) of this problem) by the
+    /// derivatives at `x`, in place: the iteration's 500-byte `Local` is not
+    /// copied each time. The entries of thrusters without a disc or a power
+    /// share stay zero.
+    fn update_local(&self, x: &Primal, l: &mut Local) {
+        l.produced = Vector3::zeros();
+        l.power_value = 0.0;
         for i in 0..self.n {
             l.produced += self.a[i] * x.f[i];
             if let Some(t) = self.disc[i] {
@@ -260,14 +315,14 @@ impl Qcqp {
         if let Some((w, cap)) = &self.power {
             for i in 0..self.n {
                 if w[i] != 0.0 {
-                    let (v, g, _) = phi(&x.f[i]);
+                    let (v, g, h) = phi(&x.f[i]);
                     l.power_value += w[i] * v;
                     l.power_grad[i] = w[i] * g;
+                    l.power_hess[i] = h * w[i];
                 }
             }
             l.power_value -= cap;
         }
-        l
     }
 
     /// `g_k(x)` for every constraint.
@@ -333,16 +388,25 @@ impl Qcqp {
     /// Factorizes the Newton matrix `∇²L + Σ (λ_k/w_k) ∇g_k ∇g_kᵀ` at `x`
     /// (see the module documentation). `None` if a block is not positive
     /// definite (a non-finite iterate).
-    fn factor(&self, lay: &Layout, x: &Primal, loc: &Local, pr: &Pairs) -> Option<Newton> {
+    fn factor(&self, lay: &Layout, loc: &Local, pr: &Pairs) -> Option<Newton> {
         let (lam, iw, il) = (&pr.lam, &pr.iw, &pr.il);
+        let lam_p = lay.power.map_or(0.0, |k| lam[k]);
+        let mut hl = [Matrix2::zeros(); MAX_THRUSTERS];
         let mut blocks = [Matrix2::zeros(); MAX_THRUSTERS];
         for i in 0..self.n {
-            blocks[i] = Matrix2::identity() * self.p[i];
+            let mut h = Matrix2::identity() * self.p[i];
+            let mut rank_one = Matrix2::zeros();
             if let Some(t) = self.disc[i] {
                 let k = lay.disc[i];
                 let g = loc.disc_grad[i];
-                blocks[i] += Matrix2::identity() * (lam[k] / t) + (g * g.transpose()) * (lam[k] * iw[k]);
+                h += Matrix2::identity() * (lam[k] / t);
+                rank_one = (g * g.transpose()) * (lam[k] * iw[k]);
             }
+            if lay.power.is_some() {
+                h += loc.power_hess[i] * lam_p;
+            }
+            hl[i] = h;
+            blocks[i] = h + rank_one;
         }
         for (k, h) in self.lin[..self.n_lin].iter().enumerate() {
             blocks[h.thruster] += (h.a * h.a.transpose()) * (lam[k] * iw[k]);
@@ -352,13 +416,8 @@ impl Qcqp {
             let (kp, km) = (lay.sp + 2 * j, lay.sp + 2 * j + 1);
             einv[j] = pr.w[kp] * il[kp] + pr.w[km] * il[km];
         }
-        if let (Some(k), Some((pw, _))) = (lay.power, &self.power) {
+        if let Some(k) = lay.power {
             einv[3] = pr.w[k] * il[k];
-            for i in 0..self.n {
-                if pw[i] != 0.0 {
-                    blocks[i] += phi(&x.f[i]).2 * (lam[k] * pw[i]);
-                }
-            }
         }
         let mut cap = Matrix4::from_diagonal(&einv);
         let mut dinv = [Matrix2::zeros(); MAX_THRUSTERS];
@@ -379,7 +438,7 @@ impl Qcqp {
             v[i] = vi;
         }
         let cap = cap.cholesky()?;
-        Some(Newton { dinv, v, cap })
+        Some(Newton { hl, dinv, v, cap })
     }
 
     /// Solves the Newton system in its saddle-point form (see the module
@@ -391,18 +450,18 @@ impl Qcqp {
         nt: &Newton,
         r: &[Vector2<f64>; MAX_THRUSTERS],
         rho: &Vector4<f64>,
-    ) -> ([Vector2<f64>; MAX_THRUSTERS], Vector4<f64>) {
+        df: &mut [Vector2<f64>; MAX_THRUSTERS],
+    ) -> Vector4<f64> {
         let mut t = -rho;
         for i in 0..self.n {
             // U_iᵀ D_i⁻¹ r_i = V_iᵀ r_i (D_i is symmetric).
             t += nt.v[i].tr_mul(&r[i]);
         }
         let dm = nt.cap.solve(&t);
-        let mut df = [Vector2::zeros(); MAX_THRUSTERS];
         for i in 0..self.n {
             df[i] = nt.dinv[i] * r[i] - nt.v[i] * dm;
         }
-        (df, dm)
+        dm
     }
 
     /// The weighted least-norm forces meeting the demand, ignoring every
@@ -467,25 +526,26 @@ impl Qcqp {
     /// complementarity right-hand sides `rc`:
     /// `H Δx = −r_d − Σ_k ∇g_k (λ_k r_p,k − rc_k)/w_k`, `Δw = −r_p − ∇gᵀΔx`,
     /// `Δλ = (−rc − λ Δw)/w`, solved block-wise (module documentation);
-    /// `Δw` and `Δλ` are written into `dw`, `dl`. `None` if not finite.
+    /// `Δx`, `Δw` and `Δλ` are written into `dx`, `dw`, `dl` (every entry in
+    /// use). False if not finite.
     #[allow(clippy::too_many_arguments)]
     fn direction(
         &self,
         lay: &Layout,
         loc: &Local,
-        x: &Primal,
         nt: &Newton,
         rd: &Primal,
         rp: &[f64; MAX_CON],
         pr: &Pairs,
         rc: &[f64; MAX_CON],
+        work: &mut Work,
+        dx: &mut Primal,
         dw: &mut [f64; MAX_CON],
         dl: &mut [f64; MAX_CON],
-    ) -> Option<Primal> {
+    ) -> bool {
         let m = lay.m;
         let (w, lam, iw, il) = (&pr.w, &pr.lam, &pr.iw, &pr.il);
-        let mut coef = [0.0; MAX_CON];
-        let mut jd = [0.0; MAX_CON];
+        let coef = &mut work.coef;
         // The constraints on one thruster are eliminated through
         // β_k = (λ_k r_p,k − rc_k)/w_k; the demand rows and the power
         // keep their multiplier steps as unknowns, with right-hand
@@ -510,9 +570,8 @@ impl Qcqp {
             coef[k] = 0.0;
             rho[3] = -rp[k] + rc[k] * il[k];
         }
-        self.add_jt(lay, loc, &coef, &mut rhs);
-        let (df, dm) = self.newton_solve(nt, &rhs.f, &rho);
-        let mut dx = Primal { f: df, s: Vector3::zeros() };
+        self.add_jt(lay, loc, coef, &mut rhs);
+        let dm = self.newton_solve(nt, &rhs.f, &rho, &mut dx.f);
         let mut ay = Vector3::zeros();
         for i in 0..self.n {
             ay += self.a[i] * dx.f[i];
@@ -533,7 +592,8 @@ impl Qcqp {
                 dw[kp] = -rp[kp] + dx.s[j];
             }
         }
-        self.jv(lay, loc, &dx, &mut jd);
+        self.jv(lay, loc, dx, &mut work.jd);
+        let jd = &work.jd;
         for k in 0..lay.sp {
             dw[k] = -rp[k] - jd[k];
             dl[k] = -(rc[k] + lam[k] * dw[k]) * iw[k];
@@ -542,10 +602,8 @@ impl Qcqp {
             dl[k] = dm[3];
             dw[k] = if lam[k] >= w[k] { -(rc[k] + w[k] * dl[k]) * il[k] } else { -rp[k] - jd[k] };
         }
-        self.refine_active(lay, loc, x, rd, &dx, &dm, pr, rc, dw, dl);
-        let finite =
-            dx.f[..self.n].iter().all(|v| v.x.is_finite() && v.y.is_finite()) && dx.s.iter().all(|v| v.is_finite());
-        finite.then_some(dx)
+        self.refine_active(lay, loc, nt, rd, dx, &dm, pr, rc, work, dw, dl);
+        dx.f[..self.n].iter().all(|v| v.x.is_finite() && v.y.is_finite()) && dx.s.iter().all(|v| v.is_finite())
     }
 
     /// The multiplier steps of the near-active constraints on each thruster
@@ -560,21 +618,19 @@ impl Qcqp {
         &self,
         lay: &Layout,
         loc: &Local,
-        x: &Primal,
+        nt: &Newton,
         rd: &Primal,
         dx: &Primal,
         dm: &Vector4<f64>,
         pr: &Pairs,
         rc: &[f64; MAX_CON],
+        work: &mut Work,
         dw: &mut [f64; MAX_CON],
         dl: &mut [f64; MAX_CON],
     ) {
         let (w, lam, il) = (&pr.w, &pr.lam, &pr.il);
-        let mut r = [Vector2::zeros(); MAX_THRUSTERS];
-        let mut act = [[usize::MAX; 2]; MAX_THRUSTERS];
-        let mut grads = [[Vector2::zeros(); 2]; MAX_THRUSTERS];
+        let Work { r, act, grads, .. } = work;
         let mut na = [0usize; MAX_THRUSTERS];
-        let lam_p = lay.power.map_or(0.0, |k| lam[k]);
         let mut note = |i: usize, k: usize, g: Vector2<f64>, r: &mut [Vector2<f64>; MAX_THRUSTERS]| {
             if lam[k] >= w[k] {
                 if na[i] < 2 {
@@ -587,25 +643,16 @@ impl Qcqp {
             }
         };
         for i in 0..self.n {
-            let mut h = Matrix2::identity() * self.p[i];
-            if let Some(t) = self.disc[i] {
-                h += Matrix2::identity() * (lam[lay.disc[i]] / t);
-            }
-            if let Some((pw, _)) = &self.power
-                && pw[i] != 0.0
-            {
-                h += phi(&x.f[i]).2 * (lam_p * pw[i]);
-            }
             r[i] = rd.f[i]
-                + h * dx.f[i]
+                + nt.hl[i] * dx.f[i]
                 + self.a[i].tr_mul(&dm.fixed_rows::<3>(0).into_owned())
                 + loc.power_grad[i] * dm[3];
             if lay.disc[i] != usize::MAX {
-                note(i, lay.disc[i], loc.disc_grad[i], &mut r);
+                note(i, lay.disc[i], loc.disc_grad[i], r);
             }
         }
         for (k, hp) in self.lin[..self.n_lin].iter().enumerate() {
-            note(hp.thruster, k, hp.a, &mut r);
+            note(hp.thruster, k, hp.a, r);
         }
         for i in 0..self.n {
             let solved = match na[i] {
@@ -748,9 +795,18 @@ impl Qcqp {
             pr.lam[km] = 2.0 * self.c[j] * wp / (wp + wm);
         }
         let mut best: Option<(f64, QcqpSolution)> = None;
+        let mut loc = loc;
         let mut rp = [0.0; MAX_CON];
+        let mut work = Work::new();
+        // Written in full (to the constraints and thrusters in use) before
+        // each read, so allocated once.
+        let mut rd = Primal::zeros();
+        let mut dx = Primal::zeros();
+        let mut rc = [0.0; MAX_CON];
+        let (mut dw_a, mut dl_a) = ([0.0; MAX_CON], [0.0; MAX_CON]);
+        let (mut dw, mut dl) = ([0.0; MAX_CON], [0.0; MAX_CON]);
         for it in 0..MAX_ITER {
-            let loc = self.local(&x);
+            self.update_local(&x, &mut loc);
             // Residuals: constraints and stationarity of the Lagrangian.
             self.values(&lay, &x, &loc, &mut g);
             pr.refresh(m);
@@ -758,7 +814,6 @@ impl Qcqp {
             for k in 0..m {
                 rp[k] = g[k] + w[k];
             }
-            let mut rd = Primal::zeros();
             for i in 0..self.n {
                 rd.f[i] = self.p[i] * x.f[i] + self.a[i].tr_mul(&self.c);
             }
@@ -783,14 +838,17 @@ impl Qcqp {
             // should the iteration stall with its complementarity at rounding
             // level (the Newton matrix then carries λ/w ratios near 1e20 and the
             // stationarity residual stops falling).
+            // Only an iterate within LOOSE can be returned, so only those are
+            // kept.
             let merit = rp_max.max(mu / c_scale).max(rd_max / c_scale);
-            if best.as_ref().is_none_or(|b: &(f64, QcqpSolution)| merit < b.0) {
+            if merit <= LOOSE && best.as_ref().is_none_or(|b: &(f64, QcqpSolution)| merit < b.0) {
                 best = Some((merit, finish(it)));
             }
-            let Some(nt) = self.factor(&lay, &x, &loc, &pr) else { break };
-            let direction = |rc: &[f64; MAX_CON], dw: &mut [f64; MAX_CON], dl: &mut [f64; MAX_CON]| {
-                self.direction(&lay, &loc, &x, &nt, &rd, &rp, &pr, rc, dw, dl)
-            };
+            let Some(nt) = self.factor(&lay, &loc, &pr) else { break };
+            let mut direction =
+                |rc: &[f64; MAX_CON], dx: &mut Primal, dw: &mut [f64; MAX_CON], dl: &mut [f64; MAX_CON]| {
+                    self.direction(&lay, &loc, &nt, &rd, &rp, &pr, rc, &mut work, dx, dw, dl)
+                };
             // The largest step keeping every w and λ non-negative, capped at
             // 1/STEP_FRACTION: the reciprocal of the largest fall per unit
             // step, −Δw_k/w_k or −Δλ_k/λ_k (one division, not 2m).
@@ -801,22 +859,25 @@ impl Qcqp {
                 }
                 1.0 / fall
             };
-            let mut rc = [0.0; MAX_CON];
             for k in 0..m {
                 rc[k] = w[k] * lam[k];
             }
-            let (mut dw_a, mut dl_a) = ([0.0; MAX_CON], [0.0; MAX_CON]);
-            if direction(&rc, &mut dw_a, &mut dl_a).is_none() {
+            if !direction(&rc, &mut dx, &mut dw_a, &mut dl_a) {
                 break;
             }
             let a_aff = max_step(&dw_a, &dl_a).min(1.0);
             let mu_aff = (0..m).map(|k| (w[k] + a_aff * dw_a[k]) * (lam[k] + a_aff * dl_a[k])).sum::<f64>() / m as f64;
-            let sigma = (mu_aff / mu).clamp(0.0, 1.0).powi(3);
+            let mut sigma = (mu_aff / mu).clamp(0.0, 1.0).powi(3);
+            let infeasibility = rp_max.max(rd_max / c_scale) * c_scale;
+            if mu < CENTRAL * infeasibility {
+                sigma = sigma.max((CENTRAL * infeasibility / mu).min(0.5));
+            }
             for k in 0..m {
                 rc[k] = w[k] * lam[k] + dw_a[k] * dl_a[k] - sigma * mu;
             }
-            let (mut dw, mut dl) = ([0.0; MAX_CON], [0.0; MAX_CON]);
-            let Some(dx) = direction(&rc, &mut dw, &mut dl) else { break };
+            if !direction(&rc, &mut dx, &mut dw, &mut dl) {
+                break;
+            }
             let tau = (1.0 - mu / c_scale).clamp(STEP_FRACTION, STEP_FRACTION_MAX);
             let alpha = (tau * max_step(&dw, &dl)).min(1.0);
             for i in 0..self.n {
@@ -828,7 +889,7 @@ impl Qcqp {
                 pr.lam[k] += alpha * dl[k];
             }
         }
-        best.filter(|b| b.0 <= LOOSE).map(|b| b.1)
+        best.map(|b| b.1)
     }
 }
 
@@ -987,9 +1048,10 @@ mod tests {
             q.add_jt(&lay, &loc, &lam, &mut rd);
             let mut pr = Pairs { w, lam, iw: [0.0; MAX_CON], il: [0.0; MAX_CON] };
             pr.refresh(m);
-            let nt = q.factor(&lay, &x, &loc, &pr).unwrap();
+            let nt = q.factor(&lay, &loc, &pr).unwrap();
             let (mut dw, mut dl) = ([0.0; MAX_CON], [0.0; MAX_CON]);
-            let dx = q.direction(&lay, &loc, &x, &nt, &rd, &rp, &pr, &rc, &mut dw, &mut dl).unwrap();
+            let mut dx = Primal::zeros();
+            assert!(q.direction(&lay, &loc, &nt, &rd, &rp, &pr, &rc, &mut Work::new(), &mut dx, &mut dw, &mut dl));
 
             // Dense reference.
             let dense = |with_power: bool| {
