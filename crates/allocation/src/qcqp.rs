@@ -58,8 +58,14 @@ const MAX_ITER: u32 = 80;
 /// alone let `μ` collapse to 1e-14 while a demand row was still 1e-5 off
 /// on a few saturating, power-bound samples, after which the `λ/w` ratios
 /// broke the factorization (2 of 9 000 random samples stalled; none with
-/// the guard, at 0.06 more iterations on average).
+/// the guard, at 0.06 more iterations on average). It acts only while the
+/// worst scaled residual is above [`CENTRAL_ABOVE`].
 const CENTRAL: f64 = 1e-4;
+/// See [`CENTRAL`]. Below this the last iterations run on Mehrotra's `σ`
+/// alone: a guard held to the end stopped them at the tolerance with `μ`
+/// barely under it, and the slack-path forces then differed from the
+/// closed form by up to 6.7 N instead of 0.003 N.
+const CENTRAL_ABOVE: f64 = 1e-6;
 /// How far the iteration's start goes from the caller's start toward the
 /// least-norm forces, as a fraction of the way to the first constraint the
 /// segment meets ([`Qcqp::toward`]).
@@ -869,7 +875,7 @@ impl Qcqp {
             let mu_aff = (0..m).map(|k| (w[k] + a_aff * dw_a[k]) * (lam[k] + a_aff * dl_a[k])).sum::<f64>() / m as f64;
             let mut sigma = (mu_aff / mu).clamp(0.0, 1.0).powi(3);
             let infeasibility = rp_max.max(rd_max / c_scale) * c_scale;
-            if mu < CENTRAL * infeasibility {
+            if mu < CENTRAL * infeasibility && infeasibility > CENTRAL_ABOVE * c_scale {
                 sigma = sigma.max((CENTRAL * infeasibility / mu).min(0.5));
             }
             for k in 0..m {

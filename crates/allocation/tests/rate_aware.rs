@@ -117,6 +117,59 @@ proptest! {
     }
 }
 
+/// The iteration converges on every sample of a random set: 1 500 runs of
+/// six samples from random states, one random forbidden sector on most
+/// azimuths, 3 to 25 MW available, random failures and restores, demands
+/// from 1 % to 5 × a typical one. The set reaches the hard cases: many
+/// samples end at the power limit (checked, so the test is not vacuous), and
+/// two of them stalled before the centring guard (`qcqp::CENTRAL`).
+#[test]
+fn the_iteration_converges_on_a_random_set() {
+    use rand::{RngExt, SeedableRng, rngs::StdRng};
+    let layout = ThrusterLayout::exam2018();
+    let mut rng = StdRng::seed_from_u64(7);
+    let (mut stalled, mut at_power_limit, mut iterations, mut most) = (0, 0, 0u64, 0);
+    for _ in 0..1500 {
+        let mut ra = RateAware::new(&layout, &[1.0; 4], H).unwrap();
+        for i in 0..4 {
+            if rng.random_range(0.0..1.0) < 0.7 {
+                let a: f64 = rng.random_range(-180.0..180.0);
+                let w: f64 = rng.random_range(10.0..60.0);
+                ra.set_forbidden_sectors(i, &[ForbiddenSector::from_degrees(a, a + w).unwrap()]).unwrap();
+            }
+        }
+        let available = rng.random_range(3.0..25.0) * 1e6;
+        ra.set_power_limit(&[PowerModel::exam2018(); 4], available).unwrap();
+        let state: Vec<(f64, f64)> = (0..4).map(|_| (rng.random_range(0.0..2.0), rng.random_range(-PI..PI))).collect();
+        // A state inside a sector is refused; the allocator then starts at rest.
+        let _ = ra.set_state(&state);
+        for _ in 0..6 {
+            if rng.random_range(0.0..1.0) < 0.1 {
+                ra.fail(rng.random_range(0..4)).unwrap();
+            }
+            if rng.random_range(0.0..1.0) < 0.1 {
+                ra.restore(rng.random_range(0..4)).unwrap();
+            }
+            let scale = 10f64.powf(rng.random_range(-2.0..0.7));
+            let tau =
+                Vector3::new(rng.random_range(-3e6..3e6), rng.random_range(-3e6..3e6), rng.random_range(-1.2e8..1.2e8))
+                    * scale;
+            let s = ra.solve(&tau).unwrap();
+            stalled += usize::from(!s.converged);
+            at_power_limit += usize::from(s.power > 0.999 * available);
+            iterations += u64::from(s.iterations);
+            most = most.max(s.iterations);
+        }
+    }
+    assert_eq!(stalled, 0, "{stalled} of 9 000 samples stalled");
+    assert!(at_power_limit > 400, "only {at_power_limit} samples at the power limit");
+    assert!(
+        iterations as f64 / 9000.0 < 12.0 && most < 60,
+        "iterations: mean {}, most {most}",
+        iterations as f64 / 9000.0
+    );
+}
+
 #[test]
 fn control_without_the_power_limit_the_power_is_exceeded() {
     let layout = ThrusterLayout::exam2018();
