@@ -66,6 +66,17 @@ const CENTRAL: f64 = 1e-4;
 /// barely under it, and the slack-path forces then differed from the
 /// closed form by up to 6.7 N instead of 0.003 N.
 const CENTRAL_ABOVE: f64 = 1e-6;
+/// The recovery from a cycle: once the worst scaled residual has not fallen
+/// below `STUCK_GAIN` of its lowest value for [`STUCK_AFTER`] iterations,
+/// each further step aims at `σ ≥ ½` and goes half as far, until it does.
+/// Full Newton steps on the curved constraints (discs, power) have no merit
+/// function to keep them honest, and on a random walk of demands through the
+/// exam rig 10 of 10 000 samples cycled between two or four iterates (the
+/// disc residual alternating 1e-3 and 4e-4) until the iteration cap; with the
+/// recovery none do (the benchmark's solves never meet it).
+const STUCK_GAIN: f64 = 0.9;
+/// See [`STUCK_GAIN`].
+const STUCK_AFTER: u32 = 6;
 /// How far the iteration's start goes from the caller's start toward the
 /// least-norm forces, as a fraction of the way to the first constraint the
 /// segment meets ([`Qcqp::toward`]).
@@ -804,6 +815,8 @@ impl Qcqp {
         let mut loc = loc;
         let mut rp = [0.0; MAX_CON];
         let mut work = Work::new();
+        // The lowest worst residual so far and the iterations since it fell.
+        let (mut lowest, mut since) = (f64::INFINITY, 0u32);
         // Written in full (to the constraints and thrusters in use) before
         // each read, so allocated once.
         let mut rd = Primal::zeros();
@@ -847,6 +860,12 @@ impl Qcqp {
             // Only an iterate within LOOSE can be returned, so only those are
             // kept.
             let merit = rp_max.max(mu / c_scale).max(rd_max / c_scale);
+            if merit < STUCK_GAIN * lowest {
+                (lowest, since) = (merit, 0);
+            } else {
+                since += 1;
+            }
+            let stuck = since >= STUCK_AFTER;
             if merit <= LOOSE && best.as_ref().is_none_or(|b: &(f64, QcqpSolution)| merit < b.0) {
                 best = Some((merit, finish(it)));
             }
@@ -878,6 +897,9 @@ impl Qcqp {
             if mu < CENTRAL * infeasibility && infeasibility > CENTRAL_ABOVE * c_scale {
                 sigma = sigma.max((CENTRAL * infeasibility / mu).min(0.5));
             }
+            if stuck {
+                sigma = sigma.max(0.5);
+            }
             for k in 0..m {
                 rc[k] = w[k] * lam[k] + dw_a[k] * dl_a[k] - sigma * mu;
             }
@@ -885,7 +907,10 @@ impl Qcqp {
                 break;
             }
             let tau = (1.0 - mu / c_scale).clamp(STEP_FRACTION, STEP_FRACTION_MAX);
-            let alpha = (tau * max_step(&dw, &dl)).min(1.0);
+            let mut alpha = (tau * max_step(&dw, &dl)).min(1.0);
+            if stuck {
+                alpha *= 0.5;
+            }
             for i in 0..self.n {
                 x.f[i] += dx.f[i] * alpha;
             }

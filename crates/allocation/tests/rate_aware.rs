@@ -170,6 +170,40 @@ fn the_iteration_converges_on_a_random_set() {
     );
 }
 
+/// The iteration converges on every sample of a random walk of demands at
+/// 10 Hz with a jump to a random demand (1e-3 to 1e3 × the rig's capability,
+/// any direction) one sample in fifty, 15 MW available, the state following
+/// the commands: 10 000 samples. Eight of them cycled until the iteration cap
+/// before the cycle recovery (`qcqp::STUCK_GAIN`).
+#[test]
+fn the_iteration_converges_on_a_random_walk() {
+    use rand::{RngExt, SeedableRng, rngs::StdRng};
+    let layout = ThrusterLayout::exam2018();
+    let mut rng = StdRng::seed_from_u64(23);
+    let cap = Vector3::new(3.2e6, 3.2e6, 3.2e6 * 40f64.hypot(20.0));
+    let mut ra = RateAware::new(&layout, &[1.0; 4], H).unwrap();
+    ra.set_power_limit(&[PowerModel::exam2018(); 4], 15e6).unwrap();
+    let mut tau = Vector3::zeros();
+    let (mut stalled, mut jumps) = (0, 0);
+    for _ in 0..10_000 {
+        if rng.random_range(0.0..1.0) < 0.02 {
+            let dir =
+                Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            tau = dir.normalize().component_mul(&cap) * 10f64.powf(rng.random_range(-3.0..3.0));
+            jumps += 1;
+        } else {
+            tau += Vector3::new(2e4, 2e4, 1e6).component_mul(&Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            ));
+        }
+        stalled += usize::from(!ra.solve(&tau).unwrap().converged);
+    }
+    assert!(jumps > 150, "{jumps} jumps");
+    assert_eq!(stalled, 0, "{stalled} of 10 000 samples stalled");
+}
+
 #[test]
 fn control_without_the_power_limit_the_power_is_exceeded() {
     let layout = ThrusterLayout::exam2018();
