@@ -33,6 +33,12 @@
 //! the Sherman–Morrison update of it by the single constraint that couples all
 //! thrusters. The cost grows linearly with the number of thrusters; there is
 //! no dense 19 × 19 factorization and no heap allocation.
+//!
+//! **Start and safeguards.** The iteration starts part of the way from the
+//! caller's point toward the weighted least-norm forces ([`Qcqp::toward`]),
+//! with centred multipliers. Two guards keep it from stalling: a floor on
+//! `σμ` while the residuals are large ([`CENTRAL`]), and damped, centred
+//! steps once the worst residual stops falling ([`STUCK_GAIN`]).
 
 // Per-thruster data lives in parallel fixed-size arrays indexed by slot; an
 // index loop over the slots in use reads better than zipping five of them.
