@@ -274,6 +274,18 @@ struct Newton {
     cap: nalgebra::Cholesky<f64, nalgebra::Const<4>>,
 }
 
+impl Newton {
+    /// Storage for [`Qcqp::factor`]: the identity's factors.
+    fn new() -> Self {
+        Self {
+            hl: [Matrix2::identity(); MAX_THRUSTERS],
+            dinv: [Matrix2::identity(); MAX_THRUSTERS],
+            v: [Matrix2x4::zeros(); MAX_THRUSTERS],
+            cap: nalgebra::Cholesky::new_unchecked(Matrix4::identity()),
+        }
+    }
+}
+
 /// `φ` of a force of size `t` (per unit of `F_max`): the per-sample
 /// problem's power per unit of full power at that thrust.
 pub(crate) fn power_fraction(t: f64) -> f64 {
@@ -409,12 +421,13 @@ impl Qcqp {
     }
 
     /// Factorizes the Newton matrix `∇²L + Σ (λ_k/w_k) ∇g_k ∇g_kᵀ` at `x`
-    /// (see the module documentation). `None` if a block is not positive
-    /// definite (a non-finite iterate).
-    fn factor(&self, lay: &Layout, loc: &Local, pr: &Pairs) -> Option<Newton> {
+    /// (see the module documentation) into `nt`, in place (it is 1.2 kB).
+    /// False if a block is not positive definite (a non-finite iterate);
+    /// `nt` is then partly overwritten and must not be used.
+    fn factor(&self, lay: &Layout, loc: &Local, pr: &Pairs, nt: &mut Newton) -> bool {
         let (lam, iw, il) = (&pr.lam, &pr.iw, &pr.il);
         let lam_p = lay.power.map_or(0.0, |k| lam[k]);
-        let mut hl = [Matrix2::zeros(); MAX_THRUSTERS];
+        let Newton { hl, dinv, v, cap: chol } = nt;
         let mut blocks = [Matrix2::zeros(); MAX_THRUSTERS];
         for i in 0..self.n {
             let mut h = Matrix2::identity() * self.p[i];
@@ -443,13 +456,11 @@ impl Qcqp {
             einv[3] = pr.w[k] * il[k];
         }
         let mut cap = Matrix4::from_diagonal(&einv);
-        let mut dinv = [Matrix2::zeros(); MAX_THRUSTERS];
-        let mut v = [Matrix2x4::zeros(); MAX_THRUSTERS];
         for i in 0..self.n {
             let b = &blocks[i];
             let det = b[(0, 0)] * b[(1, 1)] - b[(0, 1)] * b[(1, 0)];
             if !(det > 0.0 && b[(0, 0)] > 0.0 && det.is_finite()) {
-                return None;
+                return false;
             }
             let inv = Matrix2::new(b[(1, 1)], -b[(0, 1)], -b[(1, 0)], b[(0, 0)]) / det;
             let a = &self.a[i];
@@ -460,8 +471,13 @@ impl Qcqp {
             dinv[i] = inv;
             v[i] = vi;
         }
-        let cap = cap.cholesky()?;
-        Some(Newton { hl, dinv, v, cap })
+        match cap.cholesky() {
+            Some(c) => {
+                *chol = c;
+                true
+            }
+            None => false,
+        }
     }
 
     /// Solves the Newton system in its saddle-point form (see the module
@@ -829,6 +845,7 @@ impl Qcqp {
         let mut loc = loc;
         let mut rp = [0.0; MAX_CON];
         let mut work = Work::new();
+        let mut nt = Newton::new();
         // The lowest worst residual so far and the iterations since it fell.
         let (mut lowest, mut since) = (f64::INFINITY, 0u32);
         // Written in full (to the constraints and thrusters in use) before
@@ -883,7 +900,9 @@ impl Qcqp {
             if merit <= LOOSE && best.as_ref().is_none_or(|b: &(f64, QcqpSolution)| merit < b.0) {
                 best = Some((merit, finish(it)));
             }
-            let Some(nt) = self.factor(&lay, &loc, &pr) else { break };
+            if !self.factor(&lay, &loc, &pr, &mut nt) {
+                break;
+            }
             let mut direction = |rc: &[f64; MAX_CON],
                                  dx: &mut Primal,
                                  dw: &mut [f64; MAX_CON],
@@ -1096,7 +1115,8 @@ mod tests {
             q.add_jt(&lay, &loc, &lam, &mut rd);
             let mut pr = Pairs { w, lam, iw: [0.0; MAX_CON], il: [0.0; MAX_CON] };
             pr.refresh(m);
-            let nt = q.factor(&lay, &loc, &pr).unwrap();
+            let mut nt = Newton::new();
+            assert!(q.factor(&lay, &loc, &pr, &mut nt));
             let (mut dw, mut dl) = ([0.0; MAX_CON], [0.0; MAX_CON]);
             let mut dx = Primal::zeros();
             assert!(q.direction(
