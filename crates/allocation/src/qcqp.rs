@@ -913,12 +913,23 @@ impl Qcqp {
             // The largest step keeping every w and λ non-negative, capped at
             // 1/STEP_FRACTION: the reciprocal of the largest fall per unit
             // step, −Δw_k/w_k or −Δλ_k/λ_k (one division, not 2m).
+            // Four running maxima, so that the loop is not one chain of
+            // dependent `max`es.
             let max_step = |dw: &[f64; MAX_CON], dl: &[f64; MAX_CON]| -> f64 {
-                let mut fall: f64 = STEP_FRACTION;
-                for k in 0..m {
-                    fall = fall.max(-dw[k] * pr.iw[k]).max(-dl[k] * pr.il[k]);
+                let mut fall = [STEP_FRACTION; 4];
+                let chunks = dw[..m]
+                    .chunks_exact(4)
+                    .zip(dl[..m].chunks_exact(4))
+                    .zip(pr.iw[..m].chunks_exact(4).zip(pr.il[..m].chunks_exact(4)));
+                for ((dw4, dl4), (iw4, il4)) in chunks {
+                    for j in 0..4 {
+                        fall[j] = fall[j].max(-dw4[j] * iw4[j]).max(-dl4[j] * il4[j]);
+                    }
                 }
-                1.0 / fall
+                for k in (m - m % 4)..m {
+                    fall[0] = fall[0].max(-dw[k] * pr.iw[k]).max(-dl[k] * pr.il[k]);
+                }
+                1.0 / fall[0].max(fall[1]).max(fall[2].max(fall[3]))
             };
             for k in 0..m {
                 rc[k] = w[k] * lam[k];
