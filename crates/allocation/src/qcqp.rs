@@ -210,9 +210,9 @@ struct Local {
 
 /// The slacks `w_k` and multipliers `λ_k` of the constraints, with their
 /// reciprocals, formed once per iteration so that the two Newton directions,
-/// the matrix and the step-length test multiply rather than divide (about
-/// 180 divisions an iteration otherwise, which dominated its time on a
-/// divider shared by the core's two threads).
+/// the matrix and the step-length test multiply rather than divide (2m
+/// divisions an iteration instead of about 180; a division takes several
+/// times a multiplication's throughput).
 #[derive(Clone, Copy)]
 struct Pairs {
     w: [f64; MAX_CON],
