@@ -292,6 +292,11 @@ pub(crate) fn power_fraction(t: f64) -> f64 {
     phi(&Vector2::new(t, 0.0)).0
 }
 
+/// `Σ π_i φ(f_i)` over the first `n` thrusters with a power share `π_i`.
+fn power_sum(n: usize, pi: &[f64; MAX_THRUSTERS], f: &[Vector2<f64>; MAX_THRUSTERS]) -> f64 {
+    (0..n).filter(|&i| pi[i] != 0.0).map(|i| pi[i] * phi(&f[i]).0).sum()
+}
+
 /// `φ(f) = (|f|² + ε²)^{3/4}`, its gradient and Hessian.
 fn phi(f: &Vector2<f64>) -> (f64, Vector2<f64>, Matrix2<f64>) {
     let q = f.norm_squared() + POWER_EPS * POWER_EPS;
@@ -552,7 +557,7 @@ impl Qcqp {
             return None;
         }
         if let Some((w, cap)) = &self.power {
-            let total: f64 = (0..self.n).filter(|&i| w[i] != 0.0).map(|i| w[i] * phi(&f[i]).0).sum();
+            let total = power_sum(self.n, w, &f);
             let below = total < cap - LIN_MARGIN;
             if !below {
                 return None;
@@ -795,9 +800,7 @@ impl Qcqp {
             f
         };
         let Some((w, cap)) = &self.power else { return at(1.0) };
-        let power = |f: &[Vector2<f64>; MAX_THRUSTERS]| -> f64 {
-            (0..self.n).filter(|&i| w[i] != 0.0).map(|i| w[i] * phi(&f[i]).0).sum()
-        };
+        let power = |f: &[Vector2<f64>; MAX_THRUSTERS]| power_sum(self.n, w, f);
         let full = at(1.0);
         if power(&full) <= *cap {
             return full;
@@ -822,7 +825,7 @@ impl Qcqp {
         let m = lay.m;
         let mut x = Primal::zeros();
         x.f[..self.n].copy_from_slice(&f0[..self.n]);
-        let loc = self.local(&x);
+        let mut loc = self.local(&x);
         for j in 0..3 {
             x.s[j] = (self.b[j] - loc.produced[j]).max(0.0) + START_SLACK;
         }
@@ -842,7 +845,6 @@ impl Qcqp {
             pr.lam[km] = 2.0 * self.c[j] * wp / (wp + wm);
         }
         let mut best: Option<(f64, QcqpSolution)> = None;
-        let mut loc = loc;
         let mut rp = [0.0; MAX_CON];
         let mut work = Work::new();
         let mut nt = Newton::new();
@@ -887,19 +889,19 @@ impl Qcqp {
             // The best iterate so far by its worst scaled residual: returned
             // should the iteration stall with its complementarity at rounding
             // level (the Newton matrix then carries λ/w ratios near 1e20 and the
-            // stationarity residual stops falling).
-            // Only an iterate within LOOSE can be returned, so only those are
-            // kept.
+            // stationarity residual stops falling). Only an iterate within
+            // LOOSE can be returned, so only those are kept.
             let merit = rp_max.max(mu / c_scale).max(rd_max / c_scale);
+            if merit <= LOOSE && best.as_ref().is_none_or(|b: &(f64, QcqpSolution)| merit < b.0) {
+                best = Some((merit, finish(it)));
+            }
+            // Cycle detection (STUCK_GAIN).
             if merit < STUCK_GAIN * lowest {
                 (lowest, since) = (merit, 0);
             } else {
                 since += 1;
             }
             let stuck = since >= STUCK_AFTER;
-            if merit <= LOOSE && best.as_ref().is_none_or(|b: &(f64, QcqpSolution)| merit < b.0) {
-                best = Some((merit, finish(it)));
-            }
             if !self.factor(&lay, &loc, &pr, &mut nt) {
                 break;
             }
