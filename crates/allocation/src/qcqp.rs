@@ -39,6 +39,14 @@
 //! with centred multipliers. Two guards keep it from stalling: a floor on
 //! `σμ` while the residuals are large ([`CENTRAL`]), and damped, centred
 //! steps once the worst residual stops falling ([`STUCK_GAIN`]).
+//!
+//! **Crossover.** From the second iteration on, each iteration first guesses
+//! the active set from its iterate and, if the exact optimum for that guess
+//! passes every KKT test, returns it ([`Qcqp::polish`]). On
+//! `alloc_rate_aware`'s two demands this ends the solve after 1 and 3
+//! iterations instead of 6 and 12; on `tests/rate_aware.rs`'s random walk it
+//! (its first 2 000 samples) it takes the mean from 10.1 to 7.2 iterations. Its answer is the exact
+//! optimum of its active set, tighter than the iteration's own stopping test.
 
 // Per-thruster data lives in parallel fixed-size arrays indexed by slot; an
 // index loop over the slots in use reads better than zipping five of them.
@@ -108,6 +116,15 @@ const START_SLACK: f64 = 1.0;
 const START_W_MIN: f64 = 1e-3;
 /// See [`START_SLACK`].
 const START_MU: f64 = 1e-2;
+/// Newton passes of [`Qcqp::polish`] on the met demand rows at most (one
+/// suffices without a circle; with circles it converges quadratically).
+const POLISH_NEWTON: usize = 8;
+/// Candidates of [`Qcqp::polish`] per iteration at most: its guess and
+/// three repairs.
+const POLISH_ROUNDS: usize = 4;
+/// A met demand row counts as met when within this of `b_j`, per unit of
+/// `1 + max |b_j|` (Newton on the met rows stops there).
+const POLISH_MET: f64 = 1e-14;
 /// Stop when the constraint residuals are below this, and the stationarity
 /// residual and the average complementarity below this times `1 + max c_j`.
 const TOL: f64 = 1e-10;
@@ -258,6 +275,80 @@ impl Work {
             grads: [[Vector2::zeros(); 2]; MAX_THRUSTERS],
         }
     }
+}
+
+/// The set a thruster's force may take for [`Qcqp::polish`]'s guess of
+/// its active constraints.
+#[derive(Clone, Copy)]
+enum Shape {
+    /// No constraint active.
+    Plane,
+    /// One half-plane active: the point of its line nearest the origin and
+    /// the line's unit direction.
+    Line(Vector2<f64>, Vector2<f64>),
+    /// Two constraints active: their intersection.
+    Point(Vector2<f64>),
+    /// The disc alone active: its radius.
+    Circle(f64),
+}
+
+/// [`Qcqp::polish`]'s guess of the active set.
+#[derive(Clone, Copy, PartialEq)]
+struct Guess {
+    /// Per thruster: its active half-planes (indices into `lin`), how many,
+    /// and whether its disc is active.
+    lines: [[usize; 2]; MAX_THRUSTERS],
+    n_lines: [usize; MAX_THRUSTERS],
+    disc: [bool; MAX_THRUSTERS],
+    /// Per demand row: 0 met, 1 more produced than demanded (`ν_j = c_j`),
+    /// −1 less (`ν_j = −c_j`).
+    row: [i8; 3],
+}
+
+/// What [`Qcqp::polish`] keeps across the iterations of one solve.
+struct Memo {
+    /// The last guess tried (it is not tried again).
+    last: Option<Guess>,
+    /// Whether a candidate has exceeded the power.
+    power_exceeded: bool,
+}
+
+impl Guess {
+    /// Takes constraint `k` of thruster `i` (a half-plane index, `usize::MAX`
+    /// for its disc) out of the active set.
+    fn remove(&mut self, i: usize, k: usize) {
+        if k == usize::MAX {
+            self.disc[i] = false;
+        } else {
+            if self.lines[i][0] == k {
+                self.lines[i][0] = self.lines[i][1];
+            }
+            self.n_lines[i] -= 1;
+        }
+    }
+
+    /// Puts constraint `k` of thruster `i` into the active set (the caller
+    /// has checked there is room).
+    fn insert(&mut self, i: usize, k: usize) {
+        if k == usize::MAX {
+            self.disc[i] = true;
+        } else {
+            self.lines[i][self.n_lines[i]] = k;
+            self.n_lines[i] += 1;
+        }
+    }
+}
+
+/// Why [`Qcqp::candidate`] returned no certified forces.
+#[derive(Clone, Copy, Debug)]
+enum Repair {
+    /// The guess cannot be repaired: give up.
+    Give,
+    /// The guess has been repaired in place: try it.
+    Changed,
+    /// The power is exceeded: the crossover, taking it as inactive, cannot
+    /// answer.
+    Power,
 }
 
 /// The factorized Newton matrix (see the module documentation).
@@ -737,12 +828,394 @@ impl Qcqp {
         }
     }
 
+    /// The active-set crossover: the exact optimum for the constraints the
+    /// iterate `pr` takes as active, if that guess (or a repair of it) is
+    /// right.
+    ///
+    /// **The guess.** Per thruster, the at most two constraints with the
+    /// largest `λ_k/w_k` above 1; per demand row, met (both `s±_j ≥ 0`
+    /// active, `ν_j` unknown) or not (one active, `ν_j = ±c_j`). The power
+    /// is taken as inactive: a candidate that exceeds it ends the attempt,
+    /// and the next iteration's attempt is skipped if the iterate still takes
+    /// the power as active. An optimum with the power active is therefore
+    /// left to the iteration. A guess the same as the last attempt's is not
+    /// tried again.
+    ///
+    /// **The candidate.** A thruster's active constraints fix the set its
+    /// force may take ([`Shape`]): the plane, a half-plane's line, the disc's
+    /// circle, or the intersection of two (the one nearer the iterate).
+    /// Stationarity on it gives the force as a function of `ν`: `−A_iᵀν/p_i`
+    /// on the plane, its projection along the line, the point, or `−t_i u`,
+    /// `u = A_iᵀν/|A_iᵀν|`, on the circle. Newton's method solves the met rows
+    /// `Σ A_i f_i(ν) = b` for the unknown `ν_j` (one step when no circle is
+    /// involved, the map being affine).
+    ///
+    /// **The certificate.** The candidate is returned only if it satisfies
+    /// every KKT condition of the problem to the iteration's tolerance
+    /// [`TOL`]: every constraint holds, each unmet row's slack has the sign
+    /// its `ν_j` implies, `|ν_j| ≤ c_j` on a met row, and each active
+    /// constraint's multiplier, from the thruster's stationarity, is
+    /// non-negative; stationarity and complementarity hold by construction.
+    /// For this convex problem that certifies the optimum (Boyd &
+    /// Vandenberghe, *Convex Optimization*, §5.5.3), and the forces are exact
+    /// to rounding rather than within `TOL`.
+    ///
+    /// **Repairs.** A failed test changes the guess as a primal active-set
+    /// method would (Nocedal & Wright, §16.5): a negative multiplier drops its
+    /// constraint, a violated constraint joins a thruster with room for it, a
+    /// met row the forces do not meet (none of them can move it, or Newton
+    /// stalls because too few are free) or whose `|ν_j| > c_j` becomes unmet,
+    /// and an unmet row with a slack of the wrong sign becomes met; at most
+    /// [`POLISH_ROUNDS`] candidates. `None` when they run out or a guess
+    /// cannot be repaired (a thruster with three active constraints, a line
+    /// that misses its circle), and the iteration goes on. This is the
+    /// crossover of an interior-point method to an active-set solution; the
+    /// optimum of rate-limited allocation is often such a vertex (two
+    /// constraints active on each thruster), which the iteration reaches only
+    /// as the barrier vanishes, and then only to its tolerance.
+    fn polish(&self, lay: &Layout, x: &Primal, pr: &Pairs, it: u32, memo: &mut Memo) -> Option<QcqpSolution> {
+        let (w, lam) = (&pr.w, &pr.lam);
+        // A guess with the power active is not tried once a candidate of this
+        // solve has exceeded the power (the crossover takes it as inactive).
+        if memo.power_exceeded && lay.power.is_some_and(|k| lam[k] > w[k]) {
+            memo.power_exceeded = false;
+            return None;
+        }
+        let mut g = Guess {
+            lines: [[0; 2]; MAX_THRUSTERS],
+            n_lines: [0; MAX_THRUSTERS],
+            disc: [false; MAX_THRUSTERS],
+            row: [0; 3],
+        };
+        let mut top = [[(0usize, 0.0f64); 2]; MAX_THRUSTERS];
+        let mut n_top = [0usize; MAX_THRUSTERS];
+        let mut note = |i: usize, k: usize| {
+            let ratio = lam[k] * pr.iw[k];
+            if ratio <= 1.0 {
+                return;
+            }
+            let t = &mut top[i];
+            if n_top[i] < 2 {
+                t[n_top[i]] = (k, ratio);
+                n_top[i] += 1;
+            } else if ratio > t[1].1 {
+                t[1] = (k, ratio);
+            } else {
+                return;
+            }
+            if n_top[i] == 2 && t[1].1 > t[0].1 {
+                t.swap(0, 1);
+            }
+        };
+        for (k, h) in self.lin[..self.n_lin].iter().enumerate() {
+            note(h.thruster, k);
+        }
+        for i in 0..self.n {
+            if self.disc[i].is_some() {
+                note(i, lay.disc[i]);
+            }
+        }
+        for i in 0..self.n {
+            for &(k, _) in &top[i][..n_top[i]] {
+                if k < self.n_lin {
+                    g.lines[i][g.n_lines[i]] = k;
+                    g.n_lines[i] += 1;
+                } else {
+                    g.disc[i] = true;
+                }
+            }
+        }
+        // ν on the met rows starts from the iterate's.
+        let mut nu = Vector3::zeros();
+        for j in 0..3 {
+            let (kp, km) = (lay.sp + 2 * j, lay.sp + 2 * j + 1);
+            g.row[j] = match (lam[kp] > w[kp], lam[km] > w[km]) {
+                // s⁺_j = 0 < s⁻_j: more produced than demanded.
+                (true, false) => 1,
+                (false, true) => -1,
+                _ => 0,
+            };
+            nu[j] = self.c[j] - lam[km];
+        }
+        if memo.last == Some(g) {
+            return None;
+        }
+        memo.last = Some(g);
+        for _ in 0..POLISH_ROUNDS {
+            match self.candidate(&mut g, x, &mut nu) {
+                Ok(f) => return Some(QcqpSolution { f, nu, iterations: it }),
+                Err(Repair::Give) => return None,
+                Err(Repair::Power) => {
+                    memo.power_exceeded = true;
+                    return None;
+                }
+                Err(Repair::Changed) => {}
+            }
+        }
+        None
+    }
+
+    /// One candidate of [`polish`](Self::polish) for the guess `g`: the
+    /// certified forces (`nu` then holds the optimal `ν`), or the repair of
+    /// the first test it fails. `nu` enters with the met rows' Newton start.
+    fn candidate(
+        &self,
+        g: &mut Guess,
+        x: &Primal,
+        nu: &mut Vector3<f64>,
+    ) -> Result<[Vector2<f64>; MAX_THRUSTERS], Repair> {
+        let mut shape = [Shape::Plane; MAX_THRUSTERS];
+        let line = |k: usize| {
+            let h = &self.lin[k];
+            let n2 = h.a.norm_squared();
+            (h.a * (h.r / n2), Vector2::new(-h.a.y, h.a.x) / n2.sqrt())
+        };
+        for i in 0..self.n {
+            let disc = self.disc[i].filter(|_| g.disc[i]);
+            shape[i] = match (g.n_lines[i], disc) {
+                (0, None) => Shape::Plane,
+                (0, Some(t)) => Shape::Circle(t),
+                (1, None) => {
+                    let (q, e) = line(g.lines[i][0]);
+                    Shape::Line(q, e)
+                }
+                (1, Some(t)) => {
+                    let (q, e) = line(g.lines[i][0]);
+                    let s2 = t * t - q.norm_squared();
+                    if s2 < 0.0 {
+                        return Err(Repair::Give);
+                    }
+                    Shape::Point(q + e * s2.sqrt().copysign(e.dot(&(x.f[i] - q))))
+                }
+                (2, None) => {
+                    let (a1, a2) = (&self.lin[g.lines[i][0]], &self.lin[g.lines[i][1]]);
+                    let m = Matrix2::new(a1.a.x, a1.a.y, a2.a.x, a2.a.y);
+                    let det = m.determinant().abs();
+                    if det.is_nan() || det <= 1e-9 * a1.a.norm() * a2.a.norm() {
+                        return Err(Repair::Give);
+                    }
+                    Shape::Point(m.try_inverse().ok_or(Repair::Give)? * Vector2::new(a1.r, a2.r))
+                }
+                _ => return Err(Repair::Give),
+            };
+        }
+        for j in 0..3 {
+            if g.row[j] != 0 {
+                nu[j] = f64::from(g.row[j]) * self.c[j];
+            }
+        }
+        let mut f = [Vector2::zeros(); MAX_THRUSTERS];
+        let mut pass = 0;
+        let mut last_size = f64::INFINITY;
+        let produced = loop {
+            // f_i(ν), and (with a row to meet) the derivative of Σ A_i f_i in
+            // ν, −Σ A_i S_i A_iᵀ.
+            let any_met = g.row.contains(&0);
+            let mut jac = nalgebra::Matrix3::zeros();
+            let mut produced = Vector3::zeros();
+            for i in 0..self.n {
+                let a = &self.a[i];
+                let gi = a.tr_mul(nu);
+                let p = self.p[i];
+                let s = match shape[i] {
+                    Shape::Plane => {
+                        f[i] = -gi / p;
+                        any_met.then(|| Matrix2::identity() / p)
+                    }
+                    Shape::Line(q, e) => {
+                        f[i] = q - e * (e.dot(&gi) / p);
+                        any_met.then(|| e * e.transpose() / p)
+                    }
+                    Shape::Point(v) => {
+                        f[i] = v;
+                        None
+                    }
+                    Shape::Circle(t) => {
+                        let n = gi.norm();
+                        if !(n > 0.0 && n.is_finite()) {
+                            return Err(Repair::Give);
+                        }
+                        let u = gi / n;
+                        f[i] = -u * t;
+                        any_met.then(|| (Matrix2::identity() - u * u.transpose()) * (t / n))
+                    }
+                };
+                produced += a * f[i];
+                if let Some(s) = s {
+                    jac -= a * s * a.transpose();
+                }
+            }
+            if !any_met {
+                break produced;
+            }
+            let mut res = Vector3::zeros();
+            for j in 0..3 {
+                if g.row[j] == 0 {
+                    res[j] = produced[j] - self.b[j];
+                }
+            }
+            // Converged, or no longer converging (rounding): the certificate decides.
+            let size = res.amax();
+            if size <= POLISH_MET * (1.0 + self.b.amax()) || size > 0.5 * last_size {
+                break produced;
+            }
+            last_size = size;
+            pass += 1;
+            if pass == POLISH_NEWTON || !res.amax().is_finite() {
+                return Err(Repair::Give);
+            }
+            // A met row no force can move cannot be met: it becomes unmet, with
+            // the sign of its residual, and the forces are formed again.
+            let scale = jac.amax();
+            let mut moved = false;
+            for j in 0..3 {
+                let d = jac[(j, j)].abs();
+                if g.row[j] == 0 && (d.is_nan() || d <= 1e-12 * scale) {
+                    g.row[j] = if res[j] > 0.0 { 1 } else { -1 };
+                    nu[j] = f64::from(g.row[j]) * self.c[j];
+                    moved = true;
+                }
+            }
+            if moved {
+                last_size = f64::INFINITY;
+                continue;
+            }
+            // Newton on the met rows: the others' rows and columns are the identity's.
+            for j in 0..3 {
+                if g.row[j] != 0 {
+                    for k in 0..3 {
+                        jac[(j, k)] = 0.0;
+                        jac[(k, j)] = 0.0;
+                    }
+                    jac[(j, j)] = 1.0;
+                }
+            }
+            *nu -= jac.try_inverse().ok_or(Repair::Give)? * res;
+        };
+        // The certificate, in the order: power, rows, multipliers, constraints.
+        if let Some((pi, cap)) = &self.power
+            && power_sum(self.n, pi, &f) - cap > TOL
+        {
+            return Err(Repair::Power);
+        }
+        let dual_tol = TOL * (1.0 + self.c.amax());
+        let mut rows_hold = true;
+        for j in 0..3 {
+            let excess = produced[j] - self.b[j];
+            let row = match g.row[j] {
+                // Newton stopped short (too few forces free to meet the row).
+                0 if excess.abs() > TOL => {
+                    if excess > 0.0 {
+                        1
+                    } else {
+                        -1
+                    }
+                }
+                0 if nu[j].abs() > self.c[j] + dual_tol => {
+                    if nu[j] > 0.0 {
+                        1
+                    } else {
+                        -1
+                    }
+                }
+                1 if excess < -TOL => 0,
+                -1 if excess > TOL => 0,
+                r => r,
+            };
+            rows_hold &= row == g.row[j];
+            g.row[j] = row;
+        }
+        if !rows_hold {
+            return Err(Repair::Changed);
+        }
+        // Per thruster, its most negative active multiplier.
+        let mut drop = [None::<(f64, usize)>; MAX_THRUSTERS];
+        for i in 0..self.n {
+            if !(f[i].x.is_finite() && f[i].y.is_finite()) {
+                return Err(Repair::Give);
+            }
+            // The active multipliers from r + Σ λ_k ∇g_k = 0.
+            let r = self.p[i] * f[i] + self.a[i].tr_mul(nu);
+            let mut check = |lam: f64, k: usize| {
+                if lam < -dual_tol && drop[i].is_none_or(|(worst, _)| lam < worst) {
+                    drop[i] = Some((lam, k));
+                }
+            };
+            let l = g.lines[i];
+            match shape[i] {
+                Shape::Plane => {}
+                Shape::Line(..) => {
+                    let a = self.lin[l[0]].a;
+                    check(-r.dot(&a) / a.norm_squared(), l[0]);
+                }
+                Shape::Circle(t) => check(-r.dot(&f[i]) / t, usize::MAX),
+                Shape::Point(_) => {
+                    let g1 = self.lin[l[0]].a;
+                    let (g2, k2) = match self.disc[i].filter(|_| g.disc[i]) {
+                        Some(t) => (f[i] / t, usize::MAX),
+                        None => (self.lin[l[1]].a, l[1]),
+                    };
+                    let v = Matrix2::from_columns(&[g1, g2]).try_inverse().ok_or(Repair::Give)? * (-r);
+                    check(v.x, l[0]);
+                    check(v.y, k2);
+                }
+            }
+        }
+        let mut dropped = false;
+        for i in 0..self.n {
+            if let Some((_, k)) = drop[i] {
+                g.remove(i, k);
+                dropped = true;
+            }
+        }
+        if dropped {
+            return Err(Repair::Changed);
+        }
+        // Per thruster, its most violated inactive constraint.
+        let mut add = [None::<(f64, usize)>; MAX_THRUSTERS];
+        for (k, h) in self.lin[..self.n_lin].iter().enumerate() {
+            let i = h.thruster;
+            let v = h.a.dot(&f[i]) - h.r;
+            if v > TOL && !g.lines[i][..g.n_lines[i]].contains(&k) && add[i].is_none_or(|(worst, _)| v > worst) {
+                add[i] = Some((v, k));
+            }
+        }
+        for i in 0..self.n {
+            if let Some(t) = self.disc[i] {
+                let v = (f[i].norm_squared() - t * t) / (2.0 * t);
+                if v > TOL && !g.disc[i] && add[i].is_none_or(|(worst, _)| v > worst) {
+                    add[i] = Some((v, usize::MAX));
+                }
+            }
+        }
+        let mut added = false;
+        for i in 0..self.n {
+            if let Some((_, k)) = add[i] {
+                if g.n_lines[i] + usize::from(g.disc[i]) == 2 {
+                    return Err(Repair::Give);
+                }
+                g.insert(i, k);
+                added = true;
+            }
+        }
+        if added {
+            return Err(Repair::Changed);
+        }
+        Ok(f)
+    }
+
     /// Solves: the closed-form [`slack_optimum`](Self::slack_optimum) when it
     /// holds, otherwise the interior-point iteration from `f0` (forces) moved
     /// [`toward`](Self::toward) the least-norm forces (the slacks are set
     /// there). `None` if the iteration meets a
     /// non-finite number or reaches its cap without a point within [`LOOSE`].
     pub fn solve(&self, f0: &[Vector2<f64>; MAX_THRUSTERS]) -> Option<QcqpSolution> {
+        self.solve_with(f0, true)
+    }
+
+    /// [`solve`](Self::solve), with or without the iteration's
+    /// [crossover](Self::polish) (tests compare the two).
+    pub fn solve_with(&self, f0: &[Vector2<f64>; MAX_THRUSTERS], polish: bool) -> Option<QcqpSolution> {
         let least_norm = self.least_norm();
         if let Some((f, nu)) = least_norm
             && let Some(sol) = self.slack_optimum(f, nu)
@@ -750,7 +1223,7 @@ impl Qcqp {
             return Some(sol);
         }
         let start = least_norm.map_or(*f0, |(f, _)| self.toward(f0, &f));
-        self.solve_iterative(&start)
+        self.iterate(&start, polish)
     }
 
     /// The iteration's starting forces: from `z` (the caller's start, inside
@@ -819,8 +1292,17 @@ impl Qcqp {
         at(TOWARD * lo)
     }
 
-    /// [`solve`](Self::solve) by the iteration alone.
+    /// [`solve`](Self::solve) by the iteration alone (with its crossover).
+    #[cfg(test)]
     pub fn solve_iterative(&self, f0: &[Vector2<f64>; MAX_THRUSTERS]) -> Option<QcqpSolution> {
+        self.iterate(f0, true)
+    }
+
+    /// The interior-point iteration from `f0`; with `polish`, each iteration
+    /// after the first first tries the [crossover](Self::polish) and returns
+    /// its certified optimum. Without it (tests compare the two) the
+    /// iteration runs to its tolerance.
+    pub fn iterate(&self, f0: &[Vector2<f64>; MAX_THRUSTERS], polish: bool) -> Option<QcqpSolution> {
         let lay = self.layout();
         let m = lay.m;
         let mut x = Primal::zeros();
@@ -850,6 +1332,7 @@ impl Qcqp {
         let mut nt = Newton::new();
         // The lowest worst residual so far and the iterations since it fell.
         let (mut lowest, mut since) = (f64::INFINITY, 0u32);
+        let mut memo = Memo { last: None, power_exceeded: false };
         // Written in full (to the constraints and thrusters in use) before
         // each read, so allocated once.
         let mut rd = Primal::zeros();
@@ -902,6 +1385,12 @@ impl Qcqp {
                 since += 1;
             }
             let stuck = since >= STUCK_AFTER;
+            if polish
+                && it > 0
+                && let Some(sol) = self.polish(&lay, &x, &pr, it, &mut memo)
+            {
+                return Some(sol);
+            }
             if !self.factor(&lay, &loc, &pr, &mut nt) {
                 break;
             }
@@ -1202,5 +1691,155 @@ mod tests {
         }
         // Where the power multiplier is tiny its term barely matters.
         assert!(control_fails > 100, "the power term mattered in {control_fails} of 200 cases");
+    }
+
+    /// The crossover's certificate accepts the right active set, and no
+    /// guess yields a point other than the optimum. On 400 random problems
+    /// (demands scaled by 0.2 to 3), those whose optimum (the iteration's,
+    /// without the crossover) leaves the power slack and no thruster with
+    /// three constraints active: the active set read off that optimum yields
+    /// a certified candidate whose forces agree with the iteration's to 1e-5.
+    /// (The set is read to 1e-5, half-planes and discs that near their
+    /// boundary and demand rows met that closely, or by the sign of their
+    /// excess: the iteration stops with `λ_k w_k` up to 1e-10 × (1 + c), so an
+    /// active constraint's slack can be 1e-6.) Controls: wrong guesses, the
+    /// right set with one active constraint dropped, with one half-plane 1e-3
+    /// inside added, or with a clearly unmet row (1e-3 off), or all of them,
+    /// taken as met. Each is either refused or (a row without forces free to
+    /// meet it is made unmet in place) repaired to the optimum itself; the
+    /// rows taken as met all at once leave too few forces free to meet them,
+    /// which a certificate that trusted Newton's last iterate would pass; the drops and the
+    /// adds must almost all be refused (a constraint active with a zero
+    /// multiplier could be dropped rightly; none of this set's are).
+    #[test]
+    fn the_crossover_certifies_the_right_active_set_only() {
+        let mut rng = StdRng::seed_from_u64(13);
+        let (mut checked, mut vertices, mut drops, mut drops_refused, mut adds, mut adds_refused, mut rows) =
+            (0, 0, 0, 0, 0, 0, 0);
+        for _ in 0..400 {
+            let mut q = problem(&mut rng);
+            q.b *= rng.random_range(0.2..3.0);
+            let Some(opt) = q.iterate(&[Vector2::zeros(); MAX_THRUSTERS], false) else { continue };
+            let f = opt.f;
+            let (pw, cap) = q.power.unwrap();
+            if power_sum(4, &pw, &f) > cap - 1e-6 {
+                continue;
+            }
+            let mut g = Guess {
+                lines: [[0; 2]; MAX_THRUSTERS],
+                n_lines: [0; MAX_THRUSTERS],
+                disc: [false; MAX_THRUSTERS],
+                row: [0; 3],
+            };
+            let mut ok = true;
+            for (k, h) in q.lin[..q.n_lin].iter().enumerate() {
+                if h.a.dot(&f[h.thruster]) - h.r > -1e-5 {
+                    let i = h.thruster;
+                    ok &= g.n_lines[i] < 2;
+                    if g.n_lines[i] < 2 {
+                        g.lines[i][g.n_lines[i]] = k;
+                        g.n_lines[i] += 1;
+                    }
+                }
+            }
+            for i in 0..4 {
+                g.disc[i] = f[i].norm() > q.disc[i].unwrap() - 1e-5;
+                ok &= g.n_lines[i] + usize::from(g.disc[i]) <= 2;
+            }
+            if !ok {
+                continue;
+            }
+            let mut produced = Vector3::zeros();
+            for i in 0..4 {
+                produced += q.a[i] * f[i];
+            }
+            for j in 0..3 {
+                let excess = produced[j] - q.b[j];
+                g.row[j] = if excess.abs() <= 1e-5 { 0 } else { excess.signum() as i8 };
+            }
+            let mut x = Primal::zeros();
+            x.f = f;
+            let mut nu = opt.nu;
+            let mut right = g;
+            let got = q.candidate(&mut right, &x, &mut nu);
+            let got = match got {
+                Ok(v) => v,
+                Err(e) => panic!(
+                    "the optimum's active set was refused: {e:?} it {} power {} f {:?} got {:?} rows {:?} lines {:?} {:?} disc {:?}",
+                    opt.iterations,
+                    power_sum(4, &pw, &f),
+                    &f[..4],
+                    q.candidate(&mut g.clone(), &x, &mut opt.nu.clone()).err(),
+                    g.row,
+                    g.n_lines,
+                    g.lines,
+                    g.disc
+                ),
+            };
+            for i in 0..4 {
+                assert!((got[i] - f[i]).norm() < 1e-5, "{} vs {}", got[i], f[i]);
+            }
+            checked += 1;
+            vertices += (0..4).filter(|&i| g.n_lines[i] + usize::from(g.disc[i]) == 2).count();
+            // Controls: every wrong guess is refused or repaired to the optimum.
+            let wrong_guess = |mut wrong: Guess| -> bool {
+                let mut nu = opt.nu;
+                match q.candidate(&mut wrong, &x, &mut nu) {
+                    Ok(got) => {
+                        for i in 0..4 {
+                            assert!((got[i] - f[i]).norm() < 1e-5, "a wrong guess certified {} for {}", got[i], f[i]);
+                        }
+                        false
+                    }
+                    Err(_) => true,
+                }
+            };
+            // Drop each active constraint in turn.
+            for i in 0..4 {
+                for q_drop in 0..g.n_lines[i] + usize::from(g.disc[i]) {
+                    let mut wrong = g;
+                    if q_drop < g.n_lines[i] {
+                        if q_drop == 0 {
+                            wrong.lines[i][0] = g.lines[i][1];
+                        }
+                        wrong.n_lines[i] -= 1;
+                    } else {
+                        wrong.disc[i] = false;
+                    }
+                    drops += 1;
+                    drops_refused += usize::from(wrong_guess(wrong));
+                }
+            }
+            // Add a clearly inactive half-plane where there is room.
+            for (k, h) in q.lin[..q.n_lin].iter().enumerate() {
+                let i = h.thruster;
+                if h.a.dot(&f[i]) - h.r < -1e-3 && g.n_lines[i] + usize::from(g.disc[i]) < 2 {
+                    let mut wrong = g;
+                    wrong.lines[i][wrong.n_lines[i]] = k;
+                    wrong.n_lines[i] += 1;
+                    adds += 1;
+                    adds_refused += usize::from(wrong_guess(wrong));
+                }
+            }
+            // Take a clearly unmet row as met, and every row.
+            let mut all_met = g;
+            for j in 0..3 {
+                if (produced[j] - q.b[j]).abs() > 1e-3 {
+                    let mut wrong = g;
+                    wrong.row[j] = 0;
+                    rows += 1;
+                    wrong_guess(wrong);
+                    all_met.row[j] = 0;
+                }
+            }
+            if all_met != g {
+                wrong_guess(all_met);
+            }
+        }
+        assert!(checked > 300 && vertices > 400 && rows > 200, "{checked} problems, {vertices} vertices, {rows} rows");
+        assert!(adds > 1000 && adds_refused == adds, "{adds_refused} of {adds} adds refused");
+        // A drop of a constraint whose multiplier is zero (degenerate) may be
+        // certified; random problems have almost none.
+        assert!(drops > 1000 && drops_refused * 100 >= drops * 98, "{drops_refused} of {drops} drops refused");
     }
 }

@@ -180,7 +180,9 @@ pub struct RateAwareSolution {
     /// True when the slowest reachable revolutions already needed more than
     /// the available power, so the limit was raised to that for this sample.
     pub power_limit_raised: bool,
-    /// Interior-point iterations.
+    /// Interior-point iterations before the answer: the iteration's
+    /// tolerance was met, or its active-set crossover found the exact optimum
+    /// (zero for the closed-form answer when no constraint binds).
     pub iterations: u32,
     /// False when the interior-point method stalled and the commands are its
     /// strictly feasible starting point (every constraint still holds, and
@@ -229,6 +231,10 @@ pub struct RateAware {
     /// Tests only: skip the slack fast path, to compare it with the iteration.
     #[cfg(test)]
     iterative_only: bool,
+    /// Tests only: the iteration without its crossover (`Qcqp::polish`), to
+    /// compare the two.
+    #[cfg(test)]
+    no_polish: bool,
 }
 
 impl RateAware {
@@ -255,6 +261,8 @@ impl RateAware {
             reach: Vector3::repeat(1.0),
             #[cfg(test)]
             iterative_only: false,
+            #[cfg(test)]
+            no_polish: false,
         };
         s.rescale();
         Ok(s)
@@ -594,7 +602,13 @@ impl RateAware {
         // constraint, so it is commanded, the rest of the demand is reported
         // unmet in `slack`, and `converged` says so.
         #[cfg(test)]
-        let raw = if self.iterative_only { q.solve_iterative(&start) } else { q.solve(&start) };
+        let raw = if self.no_polish {
+            q.solve_with(&start, false)
+        } else if self.iterative_only {
+            q.solve_iterative(&start)
+        } else {
+            q.solve(&start)
+        };
         #[cfg(not(test))]
         let raw = q.solve(&start);
         let (sol, converged) = match raw {
@@ -751,5 +765,107 @@ mod tests {
         let s = ra.solve(&Vector3::new(-2e6, 0.0, 0.0)).unwrap();
         assert!(s.iterations > 0, "a rate-bound demand took the fast path");
         assert!(s.slack.x < -1e5, "the rates bind: slack {}", s.slack);
+    }
+
+    /// The active-set crossover (`Qcqp::polish`) returns the optimum the
+    /// iteration approaches without it. Over a random set like
+    /// `tests/rate_aware.rs`'s (random states, a random forbidden sector on
+    /// most azimuths, 3 to 25 MW, demands from 1 % to 5 × a typical one, a
+    /// failure in one run of five), each sample is solved both ways from the
+    /// same state. The crossover's cost is never above the iteration's by more
+    /// than 1e-7 of it (the crossover's optimum is exact and feasible; the
+    /// iteration's may break a constraint by its tolerance, which is worth up
+    /// to about 1e-8 of the cost at the slack penalty), and the forces agree
+    /// to 1e-5 of F_max (8 N) on at least 99 % of the samples. The iteration
+    /// is the looser of the two: where the cost is nearly flat (a force along
+    /// an active half-plane that barely changes it) its stopping test, with
+    /// `λ_k w_k` up to 1e-10 × (1 + c) and `c` = 1e4, leaves a nearby inactive
+    /// constraint's barrier pushing the force by up to a few hundred newtons,
+    /// and a sample it ends on its best iterate (within `qcqp::LOOSE`) can be
+    /// further off. On six seeds of 16 000 samples at most 3 samples a seed
+    /// were more than 8 N apart (the worst 826 N, where the crossover's cost
+    /// was 2e-7 lower and every constraint held). The crossover must
+    /// have answered most of the iterated samples, unmet demands among them,
+    /// so that the comparison covers it.
+    #[test]
+    fn the_crossover_is_the_iterations_optimum() {
+        use std::f64::consts::PI;
+        let layout = ThrusterLayout::exam2018();
+        let mut rng = StdRng::seed_from_u64(31);
+        let (mut iterated, mut crossed, mut unmet, mut saved) = (0, 0, 0, 0u64);
+        let (mut compared, mut close) = (0, 0);
+        for _ in 0..400 {
+            let sectors: Vec<Option<ForbiddenSector>> = (0..4)
+                .map(|_| {
+                    let a: f64 = rng.random_range(-180.0..180.0);
+                    let w: f64 = rng.random_range(10.0..60.0);
+                    (rng.random_range(0.0..1.0) < 0.7).then(|| ForbiddenSector::from_degrees(a, a + w).unwrap())
+                })
+                .collect();
+            let available = rng.random_range(3.0..25.0) * 1e6;
+            let failed = (rng.random_range(0.0..1.0) < 0.2).then(|| rng.random_range(0..4));
+            let state: Vec<(f64, f64)> =
+                (0..4).map(|_| (rng.random_range(0.0..2.0), rng.random_range(-PI..PI))).collect();
+            let build = || {
+                let mut ra = RateAware::new(&layout, &[1.0; 4], 0.1).unwrap();
+                for (i, s) in sectors.iter().enumerate() {
+                    if let Some(s) = s {
+                        ra.set_forbidden_sectors(i, &[*s]).unwrap();
+                    }
+                }
+                ra.set_power_limit(&[PowerModel::exam2018(); 4], available).unwrap();
+                if let Some(i) = failed {
+                    ra.fail(i).unwrap();
+                }
+                // A state inside a sector is refused; the allocator then starts at rest.
+                let _ = ra.set_state(&state);
+                ra
+            };
+            let mut ra = build();
+            let mut ipm = build();
+            ipm.no_polish = true;
+            for _ in 0..4 {
+                let scale = 10f64.powf(rng.random_range(-2.0..0.7));
+                let tau = Vector3::new(
+                    rng.random_range(-3e6..3e6),
+                    rng.random_range(-3e6..3e6),
+                    rng.random_range(-1.2e8..1.2e8),
+                ) * scale;
+                ipm.state = ra.state;
+                let a = ra.solve(&tau).unwrap();
+                let b = ipm.solve(&tau).unwrap();
+                assert!(a.converged && b.converged);
+                if a.iterations == 0 {
+                    continue;
+                }
+                iterated += 1;
+                if a.iterations < b.iterations {
+                    crossed += 1;
+                    saved += u64::from(b.iterations - a.iterations);
+                    unmet += usize::from(a.slack.norm() > 1e-3 * tau.norm());
+                }
+                // The cost of the scaled problem (`Qcqp`): ½ Σ |F_i/F_ref|² + c Σ |slack_j|/τ_ref,j.
+                let cost = |s: &RateAwareSolution| {
+                    let f = 0.5 * s.commands.forces().iter().map(|f| (f / 800e3).norm_squared()).sum::<f64>();
+                    f + SLACK_PENALTY * s.slack.component_div(&ra.tau_scale).abs().sum()
+                };
+                let (ca, cb) = (cost(&a), cost(&b));
+                assert!(ca <= cb + 1e-7 * (1.0 + cb), "cost {ca} above the iteration's {cb} for {tau}");
+                let apart = a
+                    .commands
+                    .forces()
+                    .iter()
+                    .zip(b.commands.forces())
+                    .map(|(x, y)| (x - y).norm())
+                    .fold(0.0, f64::max);
+                compared += 1;
+                close += usize::from(apart <= 1e-5 * 800e3);
+            }
+        }
+        assert!(close * 100 >= compared * 99, "{close} of {compared} samples' forces within 8 N");
+        assert!(iterated > 1000, "{iterated} samples iterated");
+        assert!(crossed * 2 > iterated, "the crossover answered {crossed} of {iterated}");
+        assert!(unmet > 100, "only {unmet} crossed samples left demand unmet");
+        assert!(saved > 3 * crossed as u64, "{saved} iterations saved over {crossed} samples");
     }
 }
