@@ -44,9 +44,9 @@
 //! the active set from its iterate and, if the exact optimum for that guess
 //! passes every KKT test, returns it ([`Qcqp::polish`]). On
 //! `alloc_rate_aware`'s two demands this ends the solve after 1 and 3
-//! iterations instead of 6 and 12; on `tests/rate_aware.rs`'s random walk it
-//! (its first 2 000 samples) it takes the mean from 10.1 to 7.2 iterations. Its answer is the exact
-//! optimum of its active set, tighter than the iteration's own stopping test.
+//! iterations instead of 8 and 12; on `tests/rate_aware.rs`'s random walk it
+//! takes the mean from 9.9 to 7.0 iterations. Its answer is the exact optimum
+//! of its active set, tighter than the iteration's own stopping test.
 
 // Per-thruster data lives in parallel fixed-size arrays indexed by slot; an
 // index loop over the slots in use reads better than zipping five of them.
