@@ -1764,17 +1764,7 @@ mod tests {
             let got = q.candidate(&mut right, &x, &mut nu);
             let got = match got {
                 Ok(v) => v,
-                Err(e) => panic!(
-                    "the optimum's active set was refused: {e:?} it {} power {} f {:?} got {:?} rows {:?} lines {:?} {:?} disc {:?}",
-                    opt.iterations,
-                    power_sum(4, &pw, &f),
-                    &f[..4],
-                    q.candidate(&mut g.clone(), &x, &mut opt.nu.clone()).err(),
-                    g.row,
-                    g.n_lines,
-                    g.lines,
-                    g.disc
-                ),
+                Err(e) => panic!("the optimum's active set was refused ({e:?}): rows {:?}", g.row),
             };
             for i in 0..4 {
                 assert!((got[i] - f[i]).norm() < 1e-5, "{} vs {}", got[i], f[i]);
