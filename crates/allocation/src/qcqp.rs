@@ -309,7 +309,8 @@ struct Guess {
 struct Memo {
     /// The last guess tried (it is not tried again).
     last: Option<Guess>,
-    /// Whether a candidate has exceeded the power.
+    /// Whether the last attempt's candidate exceeded the power (cleared by
+    /// the one attempt it skips).
     power_exceeded: bool,
 }
 
@@ -875,8 +876,9 @@ impl Qcqp {
     /// as the barrier vanishes, and then only to its tolerance.
     fn polish(&self, lay: &Layout, x: &Primal, pr: &Pairs, it: u32, memo: &mut Memo) -> Option<QcqpSolution> {
         let (w, lam) = (&pr.w, &pr.lam);
-        // A guess with the power active is not tried once a candidate of this
-        // solve has exceeded the power (the crossover takes it as inactive).
+        // After a candidate exceeded the power, the next attempt is skipped if
+        // the iterate still takes the power as active (the crossover takes it
+        // as inactive, so it would most likely exceed it again).
         if memo.power_exceeded && lay.power.is_some_and(|k| lam[k] > w[k]) {
             memo.power_exceeded = false;
             return None;
