@@ -839,8 +839,9 @@ impl Qcqp {
     /// is taken as inactive: a candidate that exceeds it ends the attempt,
     /// and the next iteration's attempt is skipped if the iterate still takes
     /// the power as active. An optimum with the power active is therefore
-    /// left to the iteration. A guess the same as the last attempt's is not
-    /// tried again.
+    /// left to the iteration (candidates with it active cost more than the
+    /// iterations they saved; see `docs/performance.md`). A guess the same as
+    /// the last attempt's is not tried again.
     ///
     /// **The candidate.** A thruster's active constraints fix the set its
     /// force may take ([`Shape`]): the plane, a half-plane's line, the disc's
