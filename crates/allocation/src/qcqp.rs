@@ -122,8 +122,9 @@ const POLISH_NEWTON: usize = 8;
 /// Candidates of [`Qcqp::polish`] per iteration at most: its guess and
 /// three repairs.
 const POLISH_ROUNDS: usize = 4;
-/// A met demand row counts as met when within this of `b_j`, per unit of
-/// `1 + max |b_j|` (Newton on the met rows stops there).
+/// Newton on the met demand rows stops once their residual is within this
+/// of `b_j`, per unit of `1 + max |b_j|`, or stops halving; the certificate
+/// then holds each met row to [`TOL`].
 const POLISH_MET: f64 = 1e-14;
 /// Stop when the constraint residuals are below this, and the stationarity
 /// residual and the average complementarity below this times `1 + max c_j`.
