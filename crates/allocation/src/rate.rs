@@ -235,6 +235,9 @@ pub struct RateAware {
     /// compare the two.
     #[cfg(test)]
     no_polish: bool,
+    /// Tests only: no second start after a stall.
+    #[cfg(test)]
+    no_retry: bool,
 }
 
 impl RateAware {
@@ -263,6 +266,8 @@ impl RateAware {
             iterative_only: false,
             #[cfg(test)]
             no_polish: false,
+            #[cfg(test)]
+            no_retry: false,
         };
         s.rescale();
         Ok(s)
@@ -611,6 +616,14 @@ impl RateAware {
         };
         #[cfg(not(test))]
         let raw = q.solve(&start);
+        // On a few states the iteration stalls from the start moved toward
+        // the least-norm forces but not from `start` itself (one sample of a
+        // 10 000-sample random walk): a second start before giving up.
+        #[cfg(test)]
+        let (retry, polish) = (!self.no_retry, !self.no_polish);
+        #[cfg(not(test))]
+        let (retry, polish) = (true, true);
+        let raw = raw.or_else(|| if retry { q.iterate(&start, polish) } else { None });
         let (sol, converged) = match raw {
             Some(sol) => (sol, true),
             None => (QcqpSolution { f: start, nu: Vector3::zeros(), iterations: 0 }, false),
@@ -867,5 +880,33 @@ mod tests {
         assert!(crossed * 2 > iterated, "the crossover answered {crossed} of {iterated}");
         assert!(unmet > 100, "only {unmet} crossed samples left demand unmet");
         assert!(saved > 3 * crossed as u64, "{saved} iterations saved over {crossed} samples");
+    }
+
+    /// A solve whose iteration stalls from the start moved toward the
+    /// least-norm forces (`Qcqp::toward`) is answered by the iteration from
+    /// the caller's start instead: this state and demand (met on a random
+    /// walk at 10 Hz, 15 MW available) stalled, and the commands were then
+    /// the strictly feasible start with `converged = false`. Control: without
+    /// the second start it still stalls.
+    #[test]
+    fn a_stall_from_the_moved_start_is_retried_from_the_first() {
+        let layout = ThrusterLayout::exam2018();
+        let state = [
+            (0.2889196605845033, 4.490143921958554),
+            (0.05, 0.7078722658685273),
+            (0.05, 2.1866788648968667),
+            (0.5418915609742521, 5.744260839377286),
+        ];
+        let tau = Vector3::new(27196.387361302943, -46544.766862786266, -3006609.488864854);
+        let solve = |retry: bool| {
+            let mut ra = RateAware::new(&layout, &[1.0; 4], 0.1).unwrap();
+            ra.set_power_limit(&[PowerModel::exam2018(); 4], 15e6).unwrap();
+            ra.set_state(&state).unwrap();
+            ra.no_retry = !retry;
+            ra.solve(&tau).unwrap()
+        };
+        let s = solve(true);
+        assert!(s.converged && s.iterations > 0, "converged {} after {}", s.converged, s.iterations);
+        assert!(!solve(false).converged, "the control converged: the case no longer tests the retry");
     }
 }
