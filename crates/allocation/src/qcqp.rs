@@ -306,15 +306,6 @@ struct Guess {
     row: [i8; 3],
 }
 
-/// What [`Qcqp::polish`] keeps across the iterations of one solve.
-struct Memo {
-    /// The last guess tried (it is not tried again).
-    last: Option<Guess>,
-    /// Whether the last attempt's candidate exceeded the power (cleared by
-    /// the one attempt it skips).
-    power_exceeded: bool,
-}
-
 impl Guess {
     /// Takes constraint `k` of thruster `i` (a half-plane index, `usize::MAX`
     /// for its disc) out of the active set.
@@ -339,6 +330,15 @@ impl Guess {
             self.n_lines[i] += 1;
         }
     }
+}
+
+/// What [`Qcqp::polish`] keeps across the iterations of one solve.
+struct Memo {
+    /// The last guess tried (it is not tried again).
+    last: Option<Guess>,
+    /// Whether the last attempt's candidate exceeded the power (cleared by
+    /// the one attempt it skips).
+    power_exceeded: bool,
 }
 
 /// Why [`Qcqp::candidate`] returned no certified forces.
@@ -921,12 +921,7 @@ impl Qcqp {
         }
         for i in 0..self.n {
             for &(k, _) in &top[i][..n_top[i]] {
-                if k < self.n_lin {
-                    g.lines[i][g.n_lines[i]] = k;
-                    g.n_lines[i] += 1;
-                } else {
-                    g.disc[i] = true;
-                }
+                g.insert(i, if k < self.n_lin { k } else { usize::MAX });
             }
         }
         // ν on the met rows starts from the iterate's.
@@ -1065,7 +1060,7 @@ impl Qcqp {
             }
             last_size = size;
             pass += 1;
-            if pass == POLISH_NEWTON || !res.amax().is_finite() {
+            if pass == POLISH_NEWTON || !size.is_finite() {
                 return Err(Repair::Give);
             }
             // A met row no force can move cannot be met: it becomes unmet, with
@@ -1302,9 +1297,9 @@ impl Qcqp {
         self.iterate(f0, true)
     }
 
-    /// The interior-point iteration from `f0`; with `polish`, each iteration
-    /// after the first first tries the [crossover](Self::polish) and returns
-    /// its certified optimum. Without it (tests compare the two) the
+    /// The interior-point iteration from `f0`; with `polish`, every iteration
+    /// but the first begins by trying the [crossover](Self::polish), and
+    /// returns its certified optimum. Without it (tests compare the two) the
     /// iteration runs to its tolerance.
     pub fn iterate(&self, f0: &[Vector2<f64>; MAX_THRUSTERS], polish: bool) -> Option<QcqpSolution> {
         let lay = self.layout();
@@ -1710,11 +1705,12 @@ mod tests {
     /// right set with one active constraint dropped, with one half-plane 1e-3
     /// inside added, or with a clearly unmet row (1e-3 off), or all of them,
     /// taken as met. Each is either refused or (a row without forces free to
-    /// meet it is made unmet in place) repaired to the optimum itself; the
+    /// meet it is made unmet in place) repaired to the optimum itself. The
     /// rows taken as met all at once leave too few forces free to meet them,
-    /// which a certificate that trusted Newton's last iterate would pass; the drops and the
-    /// adds must almost all be refused (a constraint active with a zero
-    /// multiplier could be dropped rightly; none of this set's are).
+    /// which a certificate that trusted Newton's last iterate would pass. The
+    /// adds must all be refused, the drops almost all (a constraint active
+    /// with a zero multiplier could be dropped rightly; none of this set's
+    /// are).
     #[test]
     fn the_crossover_certifies_the_right_active_set_only() {
         let mut rng = StdRng::seed_from_u64(13);
@@ -1741,8 +1737,7 @@ mod tests {
                     let i = h.thruster;
                     ok &= g.n_lines[i] < 2;
                     if g.n_lines[i] < 2 {
-                        g.lines[i][g.n_lines[i]] = k;
-                        g.n_lines[i] += 1;
+                        g.insert(i, k);
                     }
                 }
             }
@@ -1792,14 +1787,7 @@ mod tests {
             for i in 0..4 {
                 for q_drop in 0..g.n_lines[i] + usize::from(g.disc[i]) {
                     let mut wrong = g;
-                    if q_drop < g.n_lines[i] {
-                        if q_drop == 0 {
-                            wrong.lines[i][0] = g.lines[i][1];
-                        }
-                        wrong.n_lines[i] -= 1;
-                    } else {
-                        wrong.disc[i] = false;
-                    }
+                    wrong.remove(i, if q_drop < g.n_lines[i] { g.lines[i][q_drop] } else { usize::MAX });
                     drops += 1;
                     drops_refused += usize::from(wrong_guess(wrong));
                 }
@@ -1809,8 +1797,7 @@ mod tests {
                 let i = h.thruster;
                 if h.a.dot(&f[i]) - h.r < -1e-3 && g.n_lines[i] + usize::from(g.disc[i]) < 2 {
                     let mut wrong = g;
-                    wrong.lines[i][wrong.n_lines[i]] = k;
-                    wrong.n_lines[i] += 1;
+                    wrong.insert(i, k);
                     adds += 1;
                     adds_refused += usize::from(wrong_guess(wrong));
                 }

@@ -617,8 +617,9 @@ impl RateAware {
         #[cfg(not(test))]
         let raw = q.solve(&start);
         // On a few states the iteration stalls from the start moved toward
-        // the least-norm forces but not from `start` itself (one sample of a
-        // 10 000-sample random walk): a second start before giving up.
+        // the least-norm forces but not from `start` itself (one state met on
+        // a random walk; `a_stall_from_the_moved_start_is_retried_from_the_first`):
+        // a second start before giving up.
         #[cfg(test)]
         let (retry, polish) = (!self.no_retry, !self.no_polish);
         #[cfg(not(test))]
